@@ -32,13 +32,13 @@ DENSE_RTOL = 1e-9  # dense pseudo-inverse projector against the SVD-based one (r
 
 
 def problem(seed: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Signal (scaled to d′₀ ≈ 2), σ per sample, three nuisance columns (one half-aligned with s), spreads."""
+    """Signal (d′₀ = 4, so d′ ≈ 1.2), σ per sample, three nuisance columns (one half-aligned with s), spreads."""
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, 1.0, N_SAMPLES)
     sigma = 0.5 + 1.5 * rng.random(N_SAMPLES)
     s = np.exp(-((t - 0.4) / 0.08) ** 2) + 0.3 * np.sin(9 * t)
     j = np.column_stack([np.sin(3 * t), t - 0.5, 0.7 * s + 0.3 * np.cos(5 * t)])
-    s *= 2.0 / np.linalg.norm(s / sigma)
+    s *= 4.0 / np.linalg.norm(s / sigma)
     return s, sigma, j, np.array([0.5, 1.0, 0.8])
 
 
