@@ -16,7 +16,8 @@ from shm.timebase import NS_PER_S, sample_times_ns
 
 __all__ = ["QUANTITY_UNITS", "Quantity", "Record"]
 
-Quantity = Literal["displacement", "acceleration", "rotation", "contact_force", "velocity", "strain"]
+Quantity = Literal["displacement", "acceleration", "rotation", "contact_force", "velocity", "strain",
+                   "temperature"]
 
 QUANTITY_UNITS: dict[str, str] = {
     "displacement": "m",
@@ -25,6 +26,7 @@ QUANTITY_UNITS: dict[str, str] = {
     "contact_force": "N",
     "velocity": "m/s",
     "strain": "1",
+    "temperature": "degC",  # °C, not K: bridge temperature sensors and the scenario's temperatures are in °C
 }
 
 

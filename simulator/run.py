@@ -12,6 +12,11 @@ Conventions
   sampled at the highest sensor rate (100 Hz when there are no sensors).
 - Axle events: for every axle and span, the times the axle crosses the span's start (``enter``) and end
   (``leave``) during the pass, in time order.
+- Temperature sensors (``quantity = "temperature"``, bridge): the pass temperature that sets E, in °C, held
+  over the pass at the sensor's rate, plus its ``noise_std``.
+- Measurement errors (``[measurement]``, off by default) are applied as :mod:`simulator.measurement`
+  defines them; damage zones with ``onset_pass``/``growth_per_pass`` follow
+  :meth:`simulator.scenario.BridgeConfig.at_pass`.
 
 Passes
 ------
@@ -44,6 +49,16 @@ from simulator.checks import vehicle_sensor_target
 from simulator.integrators import hht, newmark
 from simulator.interaction.solve import BridgePoint, Response, SolverInput, solve
 from simulator.interaction.vehicle_set import VehicleSet, stack_vehicles
+from simulator.measurement import (
+    measured_loads_n,
+    measured_odometry,
+    measurement_rng,
+    perturb_axle_events,
+    reported_vehicle,
+    sensor_gains,
+    vehicle_clock_ns,
+    vehicle_true_time_s,
+)
 from simulator.scenario import Scenario, SensorConfig, scenario_source
 from simulator.sensors import add_noise, integration_rate_hz, resample
 from simulator.trains import place_vehicles
@@ -172,10 +187,10 @@ def _loaded_time_s(scenario: Scenario, x0: float, v: float, train_length_m: floa
 
 
 def prepare_pass(scenario: Scenario, pass_index: int = 0) -> PassSetup:
-    """Bridge at the pass temperature, vehicles with the pass mass, time step and duration."""
+    """Bridge at the pass temperature and damage, vehicles with the pass mass, time step and duration."""
     op = operational(scenario, pass_index)
     try:
-        bridge = build_bridge(scenario.bridge, temperature_c=op.temperature_c)
+        bridge = build_bridge(scenario.bridge.at_pass(pass_index), temperature_c=op.temperature_c)
     except ValueError as exc:
         raise ConfigError(scenario_source(scenario), "bridge.temperature_coefficient_per_c",
                           f"pass {pass_index}: {exc}") from None
@@ -183,7 +198,7 @@ def prepare_pass(scenario: Scenario, pass_index: int = 0) -> PassSetup:
     vs = stack_vehicles(placed, coupler=coupler)
     f_veh = [float(f.max()) for v in placed if (f := v.model.natural_frequencies_hz()).size]
     f_max = max([bridge.f_relevant_hz(), *f_veh])
-    rates = [s.fs_hz for s in scenario.sensors]
+    rates = [s.fs_hz for s in _dynamic(scenario)]
     acc = scenario.motion.acceleration_mps2
     last = float(vs.axle_offsets_m[-1])
     t_leave = _time_at(bridge.model.length_m + last, x0, op.speed_mps, acc)
@@ -198,10 +213,10 @@ def prepare_pass(scenario: Scenario, pass_index: int = 0) -> PassSetup:
             warnings.warn(f"solver.dt_s={dt} s exceeds 1/({STEPS_PER_PERIOD} f_max) = "
                           f"{1 / (STEPS_PER_PERIOD * f_max):.3g} s for f_max = {f_max:.1f} Hz", RuntimeWarning,
                           stacklevel=2)
-        for i, f in enumerate(rates):
-            if f > 1.0 / dt * (1 + 1e-9):
+        for i, s in enumerate(scenario.sensors):
+            if s.fs_hz > 1.0 / dt * (1 + 1e-9) and s.quantity != "temperature":
                 raise ConfigError(scenario_source(scenario), f"sensors[{i}].fs_hz",
-                                  f"{f} Hz exceeds the integration rate {1 / dt} Hz")
+                                  f"{s.fs_hz} Hz exceeds the integration rate {1 / dt} Hz")
     if scenario.solver.t_end_s is not None:
         t_end = scenario.solver.t_end_s
     else:
@@ -211,6 +226,11 @@ def prepare_pass(scenario: Scenario, pass_index: int = 0) -> PassSetup:
                               "bridge; give solver.t_end_s")
         t_end = t_leave + scenario.solver.free_vibration_s
     return PassSetup(op=op, bridge=bridge, vehicles=vs, x0_m=x0, dt_s=dt, t_end_s=t_end, f_max_hz=f_max)
+
+
+def _dynamic(scenario: Scenario) -> list[SensorConfig]:
+    """Sensors of the structural response (all but temperature sensors): they set the rates."""
+    return [s for s in scenario.sensors if s.quantity != "temperature"]
 
 
 def _track(scenario: Scenario, axle_x: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
@@ -277,15 +297,136 @@ def _warn_lift_off(resp: Response, scenario: Scenario, pass_index: int) -> None:
                       stacklevel=3)
 
 
-def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 0) -> Bundle:
+def _stretch(raw: np.ndarray, dt_s: float, skew_ppm: float) -> np.ndarray:
+    """``raw`` (on the integration grid) at the true times of a vehicle clock's grid: sample ``j`` of the result
+    is the signal at ``j dt / (1 + s)`` (cubic spline; held at the last sample beyond the end)."""
+    from scipy.interpolate import CubicSpline
+
+    t = np.arange(raw.size) * dt_s
+    return np.asarray(CubicSpline(t, raw)(np.minimum(vehicle_true_time_s(t, skew_ppm=skew_ppm), t[-1])), float)
+
+
+def _measured(y: np.ndarray, clean: np.ndarray, *, gain: float, offset: float, drift_per_s: float,
+              t_since_run_s: float, fs_hz: float) -> np.ndarray:
+    """``y`` (clean + white noise) with the gain, offset and drift of :mod:`simulator.measurement`."""
+    if gain == 1.0 and offset == 0.0 and drift_per_s == 0.0:
+        return y
+    t = t_since_run_s + np.arange(y.size) / fs_hz
+    return y + (gain - 1.0) * clean + offset + drift_per_s * t
+
+
+def _records(scenario: Scenario, setup: PassSetup, resp: Response, *, pass_index: int, t_start_ns: int,
+             t_vehicle_ns: int, run_start_ns: int, formulation: str
+             ) -> tuple[dict[str, Record], list[SensorInfo], list[SensorInfo]]:
+    """One record per sensor (resampled, noise and sensor errors), and the bridge and vehicle SensorInfos."""
+    err = scenario.measurement.sensors
+    gains = sensor_gains(len(scenario.sensors), rng=measurement_rng(scenario.passes.seed, "sensor_gain"),
+                         gain_sigma=err.gain_sigma)
+    fs_int = 1.0 / setup.dt_s
+    records: dict[str, Record] = {}
+    b_sensors: list[SensorInfo] = []
+    v_sensors: list[SensorInfo] = []
+    ib = 0
+    for i, s in enumerate(scenario.sensors):
+        t0 = t_vehicle_ns if s.on == "vehicle" else t_start_ns
+        if s.quantity == "temperature":
+            clean = np.full(int(math.floor(setup.t_end_s * s.fs_hz + 1e-9)) + 1, setup.op.temperature_c)
+            history = "simulated: bridge temperature of the pass"
+        else:
+            if s.on == "bridge":
+                raw = resp.bridge[:, ib]
+                ib += 1
+            else:
+                raw = _vehicle_signal(s, i, setup, resp, scenario_source(scenario))
+                if err.clock_skew_ppm:
+                    raw = _stretch(raw, setup.dt_s, err.clock_skew_ppm)
+            clean = resample(raw, fs_in_hz=fs_int, fs_out_hz=s.fs_hz)
+            history = f"simulated: {formulation}, dt={setup.dt_s:.6g} s"
+        y = add_noise(clean, rng=np.random.default_rng([scenario.passes.seed, pass_index, i]), snr_db=s.snr_db,
+                      noise_std=s.noise_std)
+        y = _measured(y, clean, gain=float(gains[i]), offset=err.offset.get(s.name, 0.0),
+                      drift_per_s=err.drift_per_s.get(s.name, 0.0), t_since_run_s=(t0 - run_start_ns) / NS_PER_S,
+                      fs_hz=s.fs_hz)
+        unit = _unit(s.quantity, s.dof)
+        records[s.name] = Record(stream=s.name, quantity=s.quantity, unit=unit, fs_hz=s.fs_hz, t0_ns=t0,
+                                 samples=y, history=(history,))
+        info = SensorInfo(name=s.name, on=s.on, quantity=s.quantity, unit=unit, fs_hz=s.fs_hz,
+                          x_m=s.x_m if s.on == "bridge" else None,
+                          vehicle=s.vehicle if s.on == "vehicle" else None, dof=s.dof)
+        (b_sensors if s.on == "bridge" else v_sensors).append(info)
+    return records, b_sensors, v_sensors
+
+
+def _odometry(scenario: Scenario, setup: PassSetup, *, pass_index: int, t_vehicle_ns: int) -> Odometry:
+    """Odometry sampled at the vehicle's nominal rate in vehicle time, with the odometry errors."""
+    fs_odo = max(rates) if (rates := [s.fs_hz for s in _dynamic(scenario)]) else ODOMETRY_DEFAULT_HZ
+    n_odo = int(math.floor(setup.t_end_s * fs_odo + 1e-9)) + 1
+    t_odo = np.arange(n_odo) / fs_odo
+    skew = scenario.measurement.sensors.clock_skew_ppm
+    t_true = vehicle_true_time_s(t_odo, skew_ppm=skew) if skew else t_odo
+    x_odo, v_odo = _motion(setup.x0_m, setup.op.speed_mps, scenario.motion.acceleration_mps2, t_true)
+    e = scenario.measurement.odometry
+    if (e.gnss_sigma_m, e.scale_error, e.drift_mps) != (0.0, 0.0, 0.0):
+        x_odo, v_odo = measured_odometry(t_true, x_odo, v_odo,
+                                         rng=measurement_rng(scenario.passes.seed, "odometry", pass_index),
+                                         gnss_sigma_m=e.gnss_sigma_m, gnss_rate_hz=e.gnss_rate_hz,
+                                         scale_error=e.scale_error, drift_mps=e.drift_mps)
+    return Odometry(train_id=scenario.train_id, t_ns=t_vehicle_ns + np.round(t_odo * NS_PER_S).astype(np.int64),
+                    position_m=scenario.bridge.chainage_m + x_odo, speed_mps=v_odo)
+
+
+def _bridge_info(scenario: Scenario, setup: PassSetup, sensors: list[SensorInfo]) -> BridgeInfo:
+    """The bridge as published: ``[bridge.published]`` values where given, else the simulated ones."""
+    cfg, pub = scenario.bridge, scenario.bridge.published
+    props = {"E_pa": cfg.E_pa if pub.E_pa is None else pub.E_pa,
+             "I_m4": cfg.I_m4 if pub.I_m4 is None else pub.I_m4,
+             "mass_per_m_kg": cfg.mass_per_m_kg if pub.mass_per_m_kg is None else pub.mass_per_m_kg,
+             "damping_ratio": setup.bridge.damping_ratio if pub.damping_ratio is None else pub.damping_ratio}
+    if cfg.support_stiffness_n_per_m is not None:
+        props["support_stiffness_n_per_m"] = (cfg.support_stiffness_n_per_m if pub.support_stiffness_n_per_m is None
+                                              else pub.support_stiffness_n_per_m)
+    return BridgeInfo(bridge_id=cfg.bridge_id, spans_m=cfg.spans_m, continuous=cfg.continuous,
+                      chainage_m=cfg.chainage_m, sensors=tuple(sensors), properties=props)
+
+
+def _train_info(scenario: Scenario, setup: PassSetup, sensors: list[SensorInfo], pass_index: int) -> TrainInfo:
+    """Nominal vehicle parameters as the register reports them, and the weighed loads of the pass."""
+    weighing = scenario.measurement.load.relative_sigma
+    loads = None
+    if weighing is not None:
+        true = np.array([sum(pv.model.axle_loads_n) - float(np.sum(pv.model.gravity_n))
+                         for pv in setup.vehicles.vehicles])
+        loads = measured_loads_n(true, rng=measurement_rng(scenario.passes.seed, "load", pass_index),
+                                 relative_sigma=weighing)
+    vinfos = []
+    for k, pv in enumerate(setup.vehicles.vehicles):
+        offs = tuple(float(pv.offset_m + o) for o in pv.model.axle_offsets_m)
+        params = _params(pv.config) if pv.config is not None else {
+            "axle_load_n": float(pv.model.axle_loads_n[0]) / setup.op.mass_factor}
+        info = reported_vehicle(VehicleInfo(index=k, model=pv.model.model, axle_offsets_m=offs, parameters=params,
+                                            instrumented=pv.instrumented), scenario.measurement.train_info)
+        if loads is not None:
+            info = dataclasses.replace(info, parameters={**info.parameters, "measured_load_n": float(loads[k])})
+        vinfos.append(info)
+    tname = Path(scenario.train).stem if scenario.train else ""
+    return TrainInfo(train_id=scenario.train_id, vehicles=tuple(vinfos), sensors=tuple(sensors), name=tname)
+
+
+def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 0,
+                  run_start_ns: int | None = None) -> Bundle:
     """Simulate pass ``pass_index`` of ``scenario`` starting at absolute time ``t_start_ns``.
+
+    ``run_start_ns`` is the start of the run's first pass (default ``t_start_ns``): the origin of sensor drift
+    and of the vehicle clock's skew.
 
     Returns
     -------
     shm.bundle.Bundle
-        One record per scenario sensor (resampled to its ``fs_hz`` with noise), odometry, axle events,
-        bridge and train metadata (no damage) and the truth (scenario, damage, seed, operational values).
+        One record per scenario sensor (resampled to its ``fs_hz`` with noise and sensor errors), odometry, axle
+        events, bridge and train metadata as published (no damage) and the truth (scenario, damage active in this
+        pass, seed, operational values).
     """
+    run_start = t_start_ns if run_start_ns is None else run_start_ns
     setup = prepare_pass(scenario, pass_index)
     nt = int(round(setup.t_end_s / setup.dt_s)) + 1
     t = np.arange(nt) * setup.dt_s
@@ -293,7 +434,7 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
     x_lead, speed = _motion(setup.x0_m, setup.op.speed_mps, acc, t)
     axle_x = x_lead[:, None] - setup.vehicles.axle_offsets_m[None, :]
     z, zs, zc = _track(scenario, axle_x)
-    points: list[BridgePoint] = [(float(s.x_m), s.quantity) for s in scenario.sensors  # type: ignore[misc]
+    points: list[BridgePoint] = [(float(s.x_m), s.quantity) for s in _dynamic(scenario)  # type: ignore[misc]
                                  if s.on == "bridge" and s.x_m is not None]
     integ = newmark() if scenario.solver.method == "newmark" else hht(scenario.solver.hht_alpha)
     formulation = "modal" if scenario.bridge.modes is not None else "fe"
@@ -303,51 +444,18 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
     resp = solve(setup.bridge, setup.vehicles, inp,
                  points=tuple(points), formulation=formulation, n_modes=scenario.bridge.modes, integrator=integ)
     _warn_lift_off(resp, scenario, pass_index)
-    fs_int = 1.0 / setup.dt_s
-    records: dict[str, Record] = {}
-    b_sensors: list[SensorInfo] = []
-    v_sensors: list[SensorInfo] = []
-    ib = 0
-    for i, s in enumerate(scenario.sensors):
-        if s.on == "bridge":
-            raw = resp.bridge[:, ib]
-            ib += 1
-        else:
-            raw = _vehicle_signal(s, i, setup, resp, scenario_source(scenario))
-        y = resample(raw, fs_in_hz=fs_int, fs_out_hz=s.fs_hz)
-        y = add_noise(y, rng=np.random.default_rng([scenario.passes.seed, pass_index, i]), snr_db=s.snr_db,
-                      noise_std=s.noise_std)
-        unit = _unit(s.quantity, s.dof)
-        records[s.name] = Record(stream=s.name, quantity=s.quantity, unit=unit, fs_hz=s.fs_hz, t0_ns=t_start_ns,
-                                 samples=y, history=(f"simulated: {formulation}, dt={setup.dt_s:.6g} s",))
-        info = SensorInfo(name=s.name, on=s.on, quantity=s.quantity, unit=unit, fs_hz=s.fs_hz,
-                          x_m=s.x_m if s.on == "bridge" else None,
-                          vehicle=s.vehicle if s.on == "vehicle" else None, dof=s.dof)
-        (b_sensors if s.on == "bridge" else v_sensors).append(info)
-    fs_odo = max(rates) if (rates := [s.fs_hz for s in scenario.sensors]) else ODOMETRY_DEFAULT_HZ
-    n_odo = int(math.floor(setup.t_end_s * fs_odo + 1e-9)) + 1
-    t_odo = np.arange(n_odo) / fs_odo
-    x_odo, v_odo = _motion(setup.x0_m, setup.op.speed_mps, acc, t_odo)
-    odo = Odometry(train_id=scenario.train_id,
-                   t_ns=t_start_ns + np.round(t_odo * NS_PER_S).astype(np.int64),
-                   position_m=scenario.bridge.chainage_m + x_odo,
-                   speed_mps=v_odo)
-    cfg = scenario.bridge
-    props = {"E_pa": cfg.E_pa, "I_m4": cfg.I_m4, "mass_per_m_kg": cfg.mass_per_m_kg,
-             "damping_ratio": setup.bridge.damping_ratio}
-    if cfg.support_stiffness_n_per_m is not None:
-        props["support_stiffness_n_per_m"] = cfg.support_stiffness_n_per_m
-    binfo = BridgeInfo(bridge_id=cfg.bridge_id, spans_m=cfg.spans_m, continuous=cfg.continuous,
-                       chainage_m=cfg.chainage_m, sensors=tuple(b_sensors), properties=props)
-    vinfos = []
-    for k, pv in enumerate(setup.vehicles.vehicles):
-        offs = tuple(float(pv.offset_m + o) for o in pv.model.axle_offsets_m)
-        params = _params(pv.config) if pv.config is not None else {
-            "axle_load_n": float(pv.model.axle_loads_n[0]) / setup.op.mass_factor}
-        vinfos.append(VehicleInfo(index=k, model=pv.model.model, axle_offsets_m=offs, parameters=params,
-                                  instrumented=pv.instrumented))
-    tname = Path(scenario.train).stem if scenario.train else ""
-    tinfo = TrainInfo(train_id=scenario.train_id, vehicles=tuple(vinfos), sensors=tuple(v_sensors), name=tname)
+    skew = scenario.measurement.sensors.clock_skew_ppm
+    t_vehicle = vehicle_clock_ns(t_start_ns, ref_ns=run_start, skew_ppm=skew) if skew else t_start_ns
+    records, b_sensors, v_sensors = _records(scenario, setup, resp, pass_index=pass_index, t_start_ns=t_start_ns,
+                                             t_vehicle_ns=t_vehicle, run_start_ns=run_start, formulation=formulation)
+    odo = _odometry(scenario, setup, pass_index=pass_index, t_vehicle_ns=t_vehicle)
+    events = _axle_events(scenario, setup, t_start_ns, setup.t_end_s)
+    e = scenario.measurement.odometry
+    events = perturb_axle_events(events, rng=measurement_rng(scenario.passes.seed, "axle_events", pass_index),
+                                 jitter_s=e.axle_event_jitter_s, miss_rate=e.axle_event_miss_rate,
+                                 extra_rate=e.axle_event_extra_rate, n_axles=len(setup.vehicles.axle_offsets_m),
+                                 n_spans=len(scenario.bridge.spans_m))
+    cfg = scenario.bridge.at_pass(pass_index)
     damage = tuple({"x_start_m": z_.x_start_m, "x_end_m": z_.x_end_m, "severity": z_.severity} for z_ in cfg.damage)
     damage += tuple({"support": float(i), "severity": float(s)} for i, s in enumerate(cfg.support_damage) if s > 0)
     truth = Truth(run_id=run_id(scenario),
@@ -355,26 +463,31 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
                   pass_index=pass_index,
                   operational={"speed_mps": setup.op.speed_mps, "mass_factor": setup.op.mass_factor,
                                "temperature_c": setup.op.temperature_c})
-    return Bundle(records=records, odometry=odo, axle_events=_axle_events(scenario, setup, t_start_ns, setup.t_end_s),
-                  bridge=binfo, train=tinfo, truth=truth)
+    return Bundle(records=records, odometry=odo, axle_events=events, bridge=_bridge_info(scenario, setup, b_sensors),
+                  train=_train_info(scenario, setup, v_sensors, pass_index), truth=truth)
 
 
-def simulate_passes(scenario: Scenario, *, count: int | None = None, t_start_ns: int = 0, gap_s: float = 5.0,
-                    progress: bool = False) -> Iterator[Bundle]:
-    """Passes ``k = 0 … count − 1`` (default ``passes.count``); pass k starts ``gap_s`` after pass k − 1 ends."""
+def simulate_passes(scenario: Scenario, *, count: int | None = None, t_start_ns: int | None = None,
+                    gap_s: float | None = None, progress: bool = False) -> Iterator[Bundle]:
+    """Passes ``k = 0 … count − 1`` (default ``passes.count``); pass 0 starts at ``t_start_ns`` (default
+    ``passes.start``, else 0) and pass k ``gap_s`` (default ``passes.gap_s``) after pass k − 1 ends."""
     n = scenario.passes.count if count is None else count
+    t0 = scenario.passes.start_ns if t_start_ns is None else t_start_ns
+    gap = scenario.passes.gap_s if gap_s is None else gap_s
     if n < 0:
         raise ValueError(f"count={n} must be >= 0")
-    if gap_s < 0:
-        raise ValueError(f"gap_s={gap_s} must be >= 0")
+    if gap < 0:
+        raise ValueError(f"gap_s={gap} must be >= 0")
+    if t0 < 0:
+        raise ValueError(f"t_start_ns={t0} must be >= 0 (time stamps are unsigned)")
     it: range | Iterator[int] = range(n)
     if progress:
         from tqdm import tqdm
 
         it = iter(tqdm(range(n), desc="passes", unit="pass"))
-    t0 = t_start_ns
+    run_start = t0
     for k in it:
-        b = simulate_pass(scenario, pass_index=k, t_start_ns=t0)
+        b = simulate_pass(scenario, pass_index=k, t_start_ns=t0, run_start_ns=run_start)
         end = max([r.end_ns for r in b.records.values()] + [int(b.odometry.t_ns[-1]) if b.odometry else t0])
-        t0 = end + int(round(gap_s * NS_PER_S))
+        t0 = end + int(round(gap * NS_PER_S))
         yield b

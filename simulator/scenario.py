@@ -12,12 +12,16 @@ from pathlib import Path
 from typing import Literal
 
 from shm.config import ConfigError, bind, load_toml, param
+from shm.timebase import iso8601_to_ns
+from simulator.measurement_config import MeasurementConfig
 
 __all__ = [
+    "SEVERITY_CAP",
     "BridgeConfig",
     "DamageZone",
     "MotionConfig",
     "PassesConfig",
+    "PublishedBridge",
     "Scenario",
     "SensorConfig",
     "SolverConfig",
@@ -33,6 +37,9 @@ VehicleQuantity = Literal["displacement", "acceleration", "contact_force"]
 VEHICLE_DOFS = ("body", "body_pitch", "bogie1", "bogie2", "bogie1_pitch", "bogie2_pitch")
 """Vehicle DOF names besides ``axle1``, ``axle2``, … (``axleK``: the K-th axle of the vehicle)."""
 
+SEVERITY_CAP = 0.99
+"""A growing damage zone's severity stops here (D = 1 would remove the stiffness altogether)."""
+
 
 @dataclass(frozen=True)
 class DamageZone:
@@ -41,10 +48,34 @@ class DamageZone:
     x_start_m: float = param(ge=0.0, doc="start of the zone, m from the bridge start")
     x_end_m: float = param(gt=0.0, doc="end of the zone, m from the bridge start")
     severity: float = param(ge=0.0, lt=1.0, doc="D = ΔE/E in [0, 1)")
+    onset_pass: int = param(0, ge=0, doc="0-based index of the first pass of the run with this zone")
+    growth_per_pass: float = param(0.0, ge=0.0, lt=1.0, doc="severity added per pass after the onset "
+                                                            "(capped at 0.99)")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if self.x_end_m <= self.x_start_m:
             err("x_end_m", f"must be > x_start_m={self.x_start_m}, got {self.x_end_m}")
+
+    def severity_at(self, pass_index: int) -> float | None:
+        """Severity at pass ``pass_index``: ``None`` before ``onset_pass``, else
+        ``min(severity + growth_per_pass · (pass_index − onset_pass), SEVERITY_CAP)``."""
+        if pass_index < self.onset_pass:
+            return None
+        if self.growth_per_pass == 0.0:
+            return self.severity
+        cap = max(SEVERITY_CAP, self.severity)  # growth never lowers a configured severity
+        return min(self.severity + self.growth_per_pass * (pass_index - self.onset_pass), cap)
+
+
+@dataclass(frozen=True)
+class PublishedBridge:
+    """The bridge as published (design values in the asset register); an omitted key = the simulated value."""
+
+    E_pa: float | None = param(None, gt=0.0, doc="published Young's modulus, Pa")
+    I_m4: float | None = param(None, gt=0.0, doc="published second moment of area, m^4")
+    mass_per_m_kg: float | None = param(None, gt=0.0, doc="published mass per unit length, kg/m")
+    damping_ratio: float | None = param(None, ge=0.0, lt=1.0, doc="published damping ratio")
+    support_stiffness_n_per_m: float | None = param(None, gt=0.0, doc="published support stiffness, N/m")
 
 
 @dataclass(frozen=True)
@@ -71,10 +102,21 @@ class BridgeConfig:
     temperature_coefficient_per_c: float = param(0.0, doc="relative change of E per °C (e.g. -0.003)")
     reference_temperature_c: float = param(20.0, doc="temperature at which E = E_pa, °C")
     modes: int | None = param(None, ge=1, doc="modal reduction to the first N modes; omit for full FE")
+    published: PublishedBridge = param(default_factory=PublishedBridge,
+                                       doc="the bridge as BridgeInfo publishes it ([bridge.published])")
 
     @property
     def length_m(self) -> float:
         return float(sum(self.spans_m))
+
+    def at_pass(self, pass_index: int) -> BridgeConfig:
+        """This bridge at pass ``pass_index``: only the damage zones active then, at their severity then
+        (``self`` when no zone has an onset or growth, so the assembled model is shared by all passes)."""
+        if all(z.onset_pass == 0 and z.growth_per_pass == 0.0 for z in self.damage):
+            return self
+        zones = tuple(replace(z, severity=sev, onset_pass=0, growth_per_pass=0.0) for z in self.damage
+                      if (sev := z.severity_at(pass_index)) is not None)
+        return replace(self, damage=zones)
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if not self.spans_m:
@@ -87,6 +129,9 @@ class BridgeConfig:
             err("support_damage", f"needs one value per support ({n_supports}), got {len(self.support_damage)}")
         if self.support_damage and self.support_stiffness_n_per_m is None:
             err("support_damage", "needs support_stiffness_n_per_m (rigid supports cannot lose stiffness)")
+        if self.published.support_stiffness_n_per_m is not None and self.support_stiffness_n_per_m is None:
+            err("published.support_stiffness_n_per_m", "the simulated bridge has rigid supports: give "
+                "bridge.support_stiffness_n_per_m too, or omit it")
 
 
 @dataclass(frozen=True)
@@ -182,7 +227,7 @@ class SensorConfig:
 
     name: str
     on: Literal["bridge", "vehicle"]
-    quantity: Literal["displacement", "acceleration", "rotation", "contact_force"]
+    quantity: Literal["displacement", "acceleration", "rotation", "contact_force", "temperature"]
     fs_hz: float = param(gt=0.0, doc="output sampling rate, Hz")
     x_m: float | None = param(None, ge=0.0, doc="bridge sensors: position from the bridge start, m")
     vehicle: int = param(0, ge=0, doc="vehicle sensors: index in the train")
@@ -199,9 +244,11 @@ class SensorConfig:
                 err("x_m", "bridge sensors need a position x_m")
             if self.quantity == "contact_force":
                 err("quantity", "contact_force is a vehicle quantity")
+            if self.quantity == "temperature" and self.snr_db is not None:
+                err("snr_db", "a temperature sensor takes noise_std (°C), not snr_db")
         else:
-            if self.quantity == "rotation":
-                err("quantity", "rotation is a bridge quantity")
+            if self.quantity in ("rotation", "temperature"):
+                err("quantity", f"{self.quantity} is a bridge quantity")
             if self.dof is None and self.quantity != "contact_force":
                 err("dof", "vehicle sensors need a dof")
         if self.snr_db is not None and self.noise_std is not None:
@@ -221,6 +268,21 @@ class PassesConfig:
     temperature_c: float = param(20.0, doc="mean bridge temperature, °C")
     temperature_spread_c: float = param(0.0, ge=0.0, doc="standard deviation of temperature, °C")
     seed: int = param(0, ge=0)
+    start: str | None = param(None, doc="absolute start of the first pass, ISO 8601 with a UTC offset "
+                                        "(2026-12-18T06:00:00Z); omit: t = 0")
+    gap_s: float = param(5.0, ge=0.0, doc="pause between the end of a pass and the start of the next, s")
+
+    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+        if self.start is not None:
+            try:
+                iso8601_to_ns(self.start)
+            except ValueError as exc:
+                err("start", str(exc))
+
+    @property
+    def start_ns(self) -> int:
+        """``start`` in integer ns since the Unix epoch (0 when omitted)."""
+        return 0 if self.start is None else iso8601_to_ns(self.start)
 
 
 @dataclass(frozen=True)
@@ -237,6 +299,7 @@ class Scenario:
     solver: SolverConfig = param(default_factory=SolverConfig)
     sensors: tuple[SensorConfig, ...] = ()
     passes: PassesConfig = param(default_factory=PassesConfig)
+    measurement: MeasurementConfig = param(default_factory=MeasurementConfig)
     site: str = param("demo", doc="site name used in topics")
     train_id: str = param("T1", doc="train identifier used in topics")
     name: str = param("", doc="human-readable scenario name")
@@ -256,6 +319,12 @@ class Scenario:
                     f"off the bridge: must lie in [0, {self.bridge.length_m}] m, got {s.x_m}")
             if s.on == "vehicle" and self.vehicles and s.vehicle >= len(self.vehicles):
                 err(f"sensors[{i}].vehicle", f"no vehicle {s.vehicle}: the scenario has {len(self.vehicles)}")
+        se = self.measurement.sensors
+        for key, table in (("offset", se.offset), ("drift_per_s", se.drift_per_s)):
+            for name in table:
+                if name not in names:
+                    err(f"measurement.sensors.{key}.{name}",
+                        f"no sensor {name!r}: the scenario has {', '.join(sorted(names)) or 'none'}")
 
 
 def _rename_class(data: dict) -> dict:  # type: ignore[type-arg]

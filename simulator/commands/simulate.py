@@ -1,4 +1,4 @@
-"""``shm simulate SCENARIO.toml [--out FILE.mcap] [--publish] [--rate 1.0|max] [--passes N]``.
+"""``shm simulate SCENARIO.toml [--out FILE.mcap] [--publish] [--rate 1.0|max] [--passes N] [--start ISO8601]``.
 
 Runs the simulator pass by pass (:func:`simulator.run.simulate_passes`) and streams its output:
 to an MCAP file (``--out``) and/or over Zenoh (``--publish``, paced at real time × ``--rate``).
@@ -29,6 +29,8 @@ def register(sub: Subparsers) -> None:
     p.add_argument("--publish", action="store_true", help="publish over Zenoh")
     p.add_argument("--rate", default="1.0", help="real-time factor for --publish, or 'max' (default 1.0)")
     p.add_argument("--passes", type=int, help="number of passes (overrides [passes].count)")
+    p.add_argument("--start", metavar="ISO8601", help="absolute start of the first pass, e.g. 2026-12-18T06:00:00Z "
+                   "(overrides [passes].start; default: the scenario's, else t = 0)")
     p.add_argument("--block-s", type=float, default=0.5, help="sample block duration, s (default 0.5)")
     p.add_argument("--float32", action="store_true", help="store samples as float32 (compact files)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -76,6 +78,12 @@ def _run(args: argparse.Namespace) -> int:
         raise CommandError("nothing to do: give --out FILE.mcap and/or --publish")
     if args.passes is not None and args.passes < 1:
         raise CommandError(f"--passes={args.passes} must be >= 1")
+    from shm.timebase import iso8601_to_ns
+
+    try:
+        args.start_ns = None if args.start is None else iso8601_to_ns(args.start)
+    except ValueError as exc:
+        raise CommandError(f"--start: {exc}") from None
     from shm.io.framing import BundleEncoder
     from shm.io.mcap_write import McapWriter
     from shm.io.pacing import parse_rate
@@ -109,7 +117,8 @@ def _stream(args: argparse.Namespace, scenario: Any, encoder: Any, rate: Any, wr
             except LookupError as exc:
                 raise CommandError(str(exc)) from None
         pacer = Pacer(rate if sink is not None else None)
-        for bundle in simulate_passes(scenario, count=args.passes, progress=not args.no_progress):
+        for bundle in simulate_passes(scenario, count=args.passes, t_start_ns=args.start_ns,
+                                      progress=not args.no_progress):
             if stop.requested:
                 break
             msgs = encoder.messages(bundle)
