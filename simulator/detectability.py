@@ -16,7 +16,13 @@ bridge temperature (°C) and one relative gain per sensor. Here
   ``rms(y) · 10^(−snr_db/20)`` with ``y`` the sensor's whole clean record of the healthy nominal pass;
 
 and :func:`shm.damage.detectability.detectability` gives the limits d′₀ (matched filter), d′ (nuisances
-unknown, projected out) and d′_r (nuisances random with the scenario's spreads and ``gain_spread``). All
+unknown, projected out) and d′_r (nuisances random with the scenario's spreads and ``gain_spread``).
+
+The nuisance model is linear: a response that curves over one spread leaks into the invariant
+statistic. The same runs give the curvature ``∂²y/∂ν²``, hence the leak ``wᵀ ∂²y/∂ν² h²/2`` of the
+first-order detector at one step (:class:`GroupLimit`), and ``order = 2`` projects the curvature columns
+out as well (the speed of a pass shifts every oscillation in time, which is strongly nonlinear once
+``L/v² · Δv`` is a sizeable fraction of a bridge period). All
 runs share the nominal pass's time step and duration, so that every difference is taken on one grid; the
 simulator's step-size warning for a perturbed vehicle mass is therefore silenced. The healthy reference
 is the scenario's bridge without its own damage zones (support damage is kept); sensor noise and the
@@ -43,7 +49,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from shm.damage.detectability import DetectabilityResult, detectability
+from shm.damage.detectability import DetectabilityResult, detectability, invariant_detector
 from simulator.run import Operational, operational, prepare_pass, simulate_pass
 from simulator.scenario import DamageZone, Scenario, SensorConfig
 
@@ -98,6 +104,8 @@ class SensorResponse:
         ``D · ∂y/∂D`` at ``D = 0``.
     sensitivities : ndarray, shape (n, p)
         ``∂y/∂ν`` for the simulated nuisances (:attr:`Sensitivities.nuisances`), per unit of each.
+    curvatures : ndarray, shape (n, p)
+        ``∂²y/∂ν²`` (central, from the same runs), per unit² of each.
     noise_std : float
         σ of the sensor's white noise, in its unit.
     """
@@ -108,6 +116,7 @@ class SensorResponse:
     signal: NDArray[np.float64]
     signal_linear: NDArray[np.float64]
     sensitivities: NDArray[np.float64]
+    curvatures: NDArray[np.float64]
     noise_std: float
 
 
@@ -134,8 +143,15 @@ class Sensitivities:
 
 @dataclass(frozen=True)
 class GroupLimit:
-    """Limits of one sensor group: ``result`` for the damage signal ``s``, ``result_linear`` for its
-    linearisation, ``nonlinearity`` (see the module docstring) and the nuisance columns used."""
+    """Limits of one sensor group.
+
+    ``result`` is for the damage signal ``s`` and ``result_linear`` for its linearisation, with the
+    nuisance columns ``nuisances`` projected out (``order`` 2: also the curvature columns ``curv_*``);
+    ``nonlinearity`` is defined in the module docstring. ``nuisance_leak`` holds, per simulated nuisance,
+    the leak of the first-order invariant detector ``T = wᵀx`` at one step from the nominal pass,
+    ``wᵀ (y(ν₀ ± h) − y(ν₀)) = wᵀ ∂²y/∂ν² h²/2`` in units of T's noise σ (the invariance holds only where
+    this is ≪ 1; ``nan`` when d′ = 0).
+    """
 
     group: str
     sensors: tuple[str, ...]
@@ -143,6 +159,8 @@ class GroupLimit:
     result: DetectabilityResult
     result_linear: DetectabilityResult
     nonlinearity: float
+    order: int
+    nuisance_leak: tuple[float, ...]
 
 
 def noise_std_of(sensor: SensorConfig, clean: NDArray[np.float64], /) -> float | None:
@@ -304,10 +322,11 @@ def sensitivities(scenario: Scenario, zone: DamageZone, /, *, sensors: Sequence[
         columns.append(("temperature_c", h, p.temperature_spread_c,
                         dataclasses.replace(nominal, temperature_c=nominal.temperature_c + h),
                         dataclasses.replace(nominal, temperature_c=nominal.temperature_c - h)))
-    diffs = []
+    diffs, curvs = [], []
     for _, h, _, up, down in columns:
         yu, yl = run(up), run(down)
         diffs.append({n: (yu[n] - yl[n]) / (2.0 * h) for n in names})  # central, O(h²)
+        curvs.append({n: (yu[n] + yl[n] - 2.0 * y0[n]) / h**2 for n in names})
     out = []
     for s in chosen:
         name = s.name
@@ -317,8 +336,10 @@ def sensitivities(scenario: Scenario, zone: DamageZone, /, *, sensors: Sequence[
                              "noise_std = 0): its d′ would be unbounded")
         slope = (-3.0 * y0[name] + 4.0 * y1[name] - y2[name]) / (2.0 * SEVERITY_STEP)  # one-sided, O(h²)
         jac = np.column_stack([d[name] for d in diffs]) if diffs else np.zeros((y0[name].size, 0))
+        curv = np.column_stack([c[name] for c in curvs]) if curvs else np.zeros((y0[name].size, 0))
         out.append(SensorResponse(name=name, on=s.on, healthy=y0[name], signal=yd[name] - y0[name],
-                                  signal_linear=zone.severity * slope, sensitivities=jac, noise_std=sigma))
+                                  signal_linear=zone.severity * slope, sensitivities=jac, curvatures=curv,
+                                  noise_std=sigma))
     return Sensitivities(zone=zone, nominal=nominal, sensors=tuple(out), nuisances=tuple(c[0] for c in columns),
                          steps=tuple(c[1] for c in columns), spreads=tuple(c[2] for c in columns),
                          gain="gain" in nuisances, gain_spread=float(gain_spread), dt_s=setup.dt_s,
@@ -334,8 +355,16 @@ def sensor_groups(sens: Sensitivities, /) -> dict[str, tuple[str, ...]]:
     return groups
 
 
-def group_limit(sens: Sensitivities, names: Sequence[str], /, *, group: str = "") -> GroupLimit:
-    """d′₀, d′ and d′_r of the sensors ``names`` together (their samples concatenated)."""
+def group_limit(sens: Sensitivities, names: Sequence[str], /, *, group: str = "", order: int = 1) -> GroupLimit:
+    """d′₀, d′ and d′_r of the sensors ``names`` together (their samples concatenated).
+
+    ``order`` 1 projects out ``J`` (eq. (3) of :mod:`shm.damage.detectability`); ``order`` 2 also the
+    curvature columns ``∂²y/∂ν²``, which makes the invariant detector blind to the second-order response
+    to each nuisance too (not to cross terms), at the price of a lower d′. d′_r always uses ``J`` alone
+    (a quadratic term of a Gaussian nuisance is not Gaussian).
+    """
+    if order not in (1, 2):
+        raise ValueError(f"order={order} must be 1 or 2")
     by = {r.name: r for r in sens.sensors}
     unknown = [n for n in names if n not in by]
     if unknown or not names:
@@ -356,13 +385,32 @@ def group_limit(sens: Sensitivities, names: Sequence[str], /, *, group: str = ""
         spreads += [sens.gain_spread] * len(rs)
         labels += [f"gain_{r.name}" for r in rs]
     jac = np.concatenate(cols, axis=1)
+    curv = np.concatenate([r.curvatures for r in rs], axis=0)
+    leak = _leaks(s, sigma, jac, curv * np.square(sens.steps) / 2.0)
     res = detectability(s, noise_std=sigma, sensitivities=jac, spreads=spreads)
     res_lin = detectability(s_lin, noise_std=sigma, sensitivities=jac, spreads=spreads)
+    if order == 2 and curv.shape[1]:
+        labels += [f"curv_{n}" for n in sens.nuisances]
+        jac2 = np.concatenate([jac, curv], axis=1)
+        d2 = detectability(s, noise_std=sigma, sensitivities=jac2)
+        d2_lin = detectability(s_lin, noise_std=sigma, sensitivities=jac2)
+        res = dataclasses.replace(res, d_prime=d2.d_prime, nuisance_rank=d2.nuisance_rank)
+        res_lin = dataclasses.replace(res_lin, d_prime=d2_lin.d_prime, nuisance_rank=d2_lin.nuisance_rank)
     nonlinearity = float(np.linalg.norm((s - s_lin) / sigma) / np.linalg.norm(s / sigma)) if np.any(s) else math.nan
     return GroupLimit(group=group, sensors=tuple(names), nuisances=tuple(labels), result=res,
-                      result_linear=res_lin, nonlinearity=nonlinearity)
+                      result_linear=res_lin, nonlinearity=nonlinearity, order=order, nuisance_leak=leak)
 
 
-def limits(sens: Sensitivities, /) -> tuple[GroupLimit, ...]:
+def _leaks(s: NDArray[np.float64], sigma: NDArray[np.float64], jac: NDArray[np.float64],
+           second: NDArray[np.float64]) -> tuple[float, ...]:
+    """``wᵀ c_k`` of the first-order invariant detector for each second-order column ``c_k``."""
+    try:
+        w = invariant_detector(s, noise_std=sigma, sensitivities=jac)
+    except ValueError:  # d′ = 0: no invariant detector
+        return tuple(math.nan for _ in range(second.shape[1]))
+    return tuple(float(w @ second[:, k]) for k in range(second.shape[1]))
+
+
+def limits(sens: Sensitivities, /, *, order: int = 1) -> tuple[GroupLimit, ...]:
     """:func:`group_limit` of every :func:`sensor_groups` group."""
-    return tuple(group_limit(sens, names, group=g) for g, names in sensor_groups(sens).items())
+    return tuple(group_limit(sens, names, group=g, order=order) for g, names in sensor_groups(sens).items())

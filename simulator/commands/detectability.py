@@ -4,8 +4,9 @@ Runs :func:`simulator.detectability.sensitivities` (the damage signal and the nu
 finite differences through the simulator, σ from each sensor's noise model) and prints, per sensor group
 (train-mounted ``vehicle``, bridge-mounted ``bridge``, and ``all`` when both exist), the limits d′₀
 (known signal), d′ (nuisances unknown), d′_r (nuisances random with the scenario's spreads), the
-nonlinearity of the damage signal and the AUC ``Φ(d′·√N/√2)`` of the optimal detector for each ``N`` of
-``--passes-pooled``. ``--out`` writes the full table as CSV. See docs/methods.md, "Detectability".
+nonlinearity of the damage signal, the largest nuisance leak and the AUC ``Φ(d′·√N/√2)`` of the
+optimal detector for each ``N`` of ``--passes-pooled``. ``--out`` writes the full table as CSV. See
+docs/methods.md, "Detectability".
 
 References
 ----------
@@ -29,6 +30,9 @@ if TYPE_CHECKING:
     from simulator.scenario import DamageZone
 
 __all__ = ["limits_table", "parse_damage", "parse_nuisances", "parse_passes_pooled", "register"]
+
+LEAK_WARNING = 0.3
+"""A nuisance leak (in noise σ of the statistic) above which the linear model is reported as doubtful."""
 
 MAX_POOLED = 10_000
 """Largest number of pooled passes accepted by ``--passes-pooled``."""
@@ -105,7 +109,9 @@ def limits_table(sens: Sensitivities, groups: tuple[GroupLimit, ...], *,
 
     Columns: ``group``, ``sensors`` (comma list), ``n_samples``, ``nuisances`` (columns projected out),
     ``nuisance_rank``, ``d_prime_no_nuisance`` (d′₀), ``d_prime`` (d′, nuisances unknown),
-    ``d_prime_random`` (d′_r), ``d_prime_linearised`` (d′ of ``D·∂y/∂D``), ``nonlinearity``, then for
+    ``d_prime_random`` (d′_r), ``d_prime_linearised`` (d′ of ``D·∂y/∂D``), ``nonlinearity``, ``order``,
+    ``nuisance_leak`` (the largest ``|leak_<nuisance>|``) and ``leak_<nuisance>`` (see
+    :class:`simulator.detectability.GroupLimit`), then for
     each N ``auc_n<N>`` (d′), ``auc_no_nuisance_n<N>`` (d′₀) and ``auc_random_n<N>`` (d′_r), then the zone.
     """
     import pandas as pd
@@ -117,8 +123,10 @@ def limits_table(sens: Sensitivities, groups: tuple[GroupLimit, ...], *,
             "group": g.group, "sensors": ",".join(g.sensors), "n_samples": r.n_samples,
             "nuisances": ",".join(g.nuisances), "nuisance_rank": r.nuisance_rank,
             "d_prime_no_nuisance": r.d_prime_no_nuisance, "d_prime": r.d_prime, "d_prime_random": r.d_prime_random,
-            "d_prime_linearised": g.result_linear.d_prime, "nonlinearity": g.nonlinearity,
+            "d_prime_linearised": g.result_linear.d_prime, "nonlinearity": g.nonlinearity, "order": g.order,
+            "nuisance_leak": max((abs(v) for v in g.nuisance_leak), default=0.0),
         }
+        row.update({f"leak_{n}": v for n, v in zip(sens.nuisances, g.nuisance_leak, strict=True)})
         for n in passes_pooled:
             row[f"auc_n{n}"] = r.auc_n_passes(n)
         for n in passes_pooled:
@@ -132,7 +140,7 @@ def limits_table(sens: Sensitivities, groups: tuple[GroupLimit, ...], *,
 
 def _summary(table: pd.DataFrame, passes_pooled: tuple[int, ...]) -> str:
     cols = {"group": "group", "sensors": "sensors", "d_prime_no_nuisance": "d′₀", "d_prime": "d′",
-            "d_prime_random": "d′_r", "nonlinearity": "nonlin"}
+            "d_prime_random": "d′_r", "nonlinearity": "nonlin", "nuisance_leak": "leak"}
     cols.update({f"auc_n{n}": f"AUC N={n}" for n in passes_pooled})
     shown = table[list(cols)].rename(columns=cols)
     return shown.to_string(index=False, float_format=lambda x: f"{x:.4g}")
@@ -154,6 +162,8 @@ def register(sub: Subparsers) -> None:
                    help="numbers of pooled passes for the AUC columns (default 1,5,10)")
     p.add_argument("--nuisances", default="all", help="nuisances projected out: all (default), none, or a comma "
                    "list of speed, mass, temperature, gain")
+    p.add_argument("--order", type=int, choices=(1, 2), default=1,
+                   help="nuisance model: 1 linear (default), 2 also projects out each nuisance's curvature")
     p.add_argument("--gain-spread", type=float, default=0.0,
                    help="relative standard deviation of each sensor's gain across passes, for d′_r (default 0)")
     p.add_argument("--out", metavar="TABLE.csv", help="write the full table as CSV")
@@ -182,7 +192,7 @@ def _run(args: argparse.Namespace) -> int:
         raise CommandError(f"--out {args.out}: folder {out.parent} does not exist")
     sens = sensitivities(scenario, zone, sensors=names, nuisances=nuisances,  # type: ignore[arg-type]
                          gain_spread=args.gain_spread)
-    table = limits_table(sens, limits(sens), passes_pooled=pooled)
+    table = limits_table(sens, limits(sens, order=args.order), passes_pooled=pooled)
     op = sens.nominal
     print(f"damage zone {zone.x_start_m:g}–{zone.x_end_m:g} m, D = {zone.severity:g}; nominal pass "
           f"{op.speed_mps:.4g} m/s, mass factor 1, {op.temperature_c:.4g} °C")
@@ -196,6 +206,10 @@ def _run(args: argparse.Namespace) -> int:
         print(f"note: the scenario's own {len(scenario.bridge.damage)} damage zone(s) are not part of the "
               "healthy reference")
     print(_summary(table, pooled))
+    worst = float(table["nuisance_leak"].max())
+    if worst > LEAK_WARNING and args.order == 1:
+        print(f"warning: a nuisance leaks {worst:.3g} σ into the invariant statistic at one spread: the response "
+              "is not linear over the spreads, so d′ is optimistic (try --order 2)")
     if out is not None:
         table.to_csv(out, index=False)
         print(f"wrote {out}")
