@@ -66,6 +66,9 @@ class MethodBaseline:
     sensors
         The sensors the method used on the healthy passes (``()``: not recorded); a pass whose
         selection differs is not scored against this baseline.
+    fleet
+        For methods whose index pools over passes: the
+        :class:`shm.damage.subspace.FleetCalibration` of ``fleet_score`` (else ``None``).
     """
 
     method: str
@@ -75,6 +78,7 @@ class MethodBaseline:
     healthy_index: tuple[float, ...] = ()
     healthy_speed_mps: tuple[float, ...] = ()
     sensors: tuple[str, ...] = ()
+    fleet: Any = None
 
     @property
     def _m(self) -> dmb.IndexModel:
@@ -151,8 +155,15 @@ def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_ala
         raise ValueError(f"method {cfg.name!r}: {len(feats)} healthy pass(es), need at least {min_passes}")
     learn = ad.reference
     ref = learn(feats, cfg)
-    loo = dmb.leave_one_out(feats, fit=lambda fs: learn(list(fs), cfg),
-                            score=lambda f, r: _detection_index(cfg, f, r))
+    zone_stats: list[list[float]] = []
+
+    def loo_index(f: Any, r: Any) -> float:
+        indices, _, details = ad.index(f, r, cfg)
+        if ad.pooled:
+            zone_stats.append(list(details["zone_statistics"]))
+        return float(indices["damage_index"])
+
+    loo = dmb.leave_one_out(feats, fit=lambda fs: learn(list(fs), cfg), score=loo_index)
     speed = np.array([float(getattr(f, "speed_mps", math.nan)) for f in feats])
     ok = np.isfinite(loo)
     if np.count_nonzero(ok) < min_passes:
@@ -165,8 +176,14 @@ def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_ala
     cov = {"speed_mps": speed[ok]} if np.all(np.isfinite(speed[ok])) else None
     model = dmb.fit_baseline({"damage_index": loo[ok]}, cov, false_alarm_rate=false_alarm_rate,
                              tails={"damage_index": "upper"})
+    fleet = None
+    if ad.pooled:
+        from shm.damage.subspace import fleet_calibration
+
+        passes = int(cfg.params.get("fleet_passes", 10))
+        fleet = fleet_calibration(np.asarray(zone_stats)[ok], passes=passes, false_alarm_rate=false_alarm_rate)
     return MethodBaseline(cfg.name, cfg.adapter, ref, model, tuple(float(v) for v in loo),
-                          tuple(float(v) for v in speed), tuple(sensors))
+                          tuple(float(v) for v in speed), tuple(sensors), fleet)
 
 
 def fit_baseline(configs: Sequence[MethodConfig], features: dict[str, list[Any]], *, false_alarm_rate: float,
@@ -209,7 +226,8 @@ def save_baseline(path: str | Path, baseline: Baseline) -> None:
         header["methods"][name] = {
             "adapter": mb.adapter, "reference_class": f"{cls.__module__}:{cls.__qualname__}", "fields": fields,
             "model": dataclasses.asdict(mb.model), "healthy_index": list(mb.healthy_index),
-            "healthy_speed_mps": list(mb.healthy_speed_mps), "sensors": list(mb.sensors)}
+            "healthy_speed_mps": list(mb.healthy_speed_mps), "sensors": list(mb.sensors),
+            "fleet": dataclasses.asdict(mb.fleet) if mb.fleet is not None else None}
     arrays["__header__"] = np.array(json.dumps(header))
     with p.open("wb") as fh:
         np.savez(fh, **arrays)  # type: ignore[arg-type]
@@ -243,8 +261,20 @@ def load_baseline(path: str | Path) -> Baseline:
         model = dmb.Baseline(**{k: _tuples(v) for k, v in md.items() if k != "models"},
                              models=tuple(dmb.IndexModel(**{k: _tuples(v) for k, v in x.items()})
                                           for x in md["models"]))
+        fl = m.get("fleet")
+        fleet = None
+        if fl is not None:
+            from shm.damage.subspace import FleetCalibration
+
+            try:
+                fleet = FleetCalibration(**{k: _tuples(v) for k, v in fl.items()})
+                if len(fleet.offsets) < 1 or not (math.isfinite(fleet.scale) and fleet.scale > 0
+                                                  and math.isfinite(fleet.threshold) and fleet.passes >= 1):
+                    raise ValueError("out of range")
+            except (TypeError, ValueError, AttributeError) as exc:
+                raise ValueError(f"{p}: method {name!r}: bad fleet calibration ({exc})") from None
         methods[name] = MethodBaseline(name, m["adapter"], cls(**kwargs), model,
                                        tuple(float(v) for v in m.get("healthy_index", [])),
                                        tuple(float(v) for v in m.get("healthy_speed_mps", [])),
-                                       tuple(str(v) for v in m.get("sensors", [])))
+                                       tuple(str(v) for v in m.get("sensors", [])), fleet)
     return Baseline(methods)

@@ -110,6 +110,14 @@ class MethodConfig:
             err("band_hz", f"must be [low, high] with 0 <= low < high, got {list(self.band_hz)}")
         if self.adapter == "cwt_band":
             self._validate_band(err)
+        if self.adapter == "twin":
+            from pipelines.stages.twin_method import TwinParams
+            from shm.config import ConfigError, bind
+
+            try:
+                bind(TwinParams, dict(self.params), prefix="params")
+            except ConfigError as exc:
+                err(exc.key, exc.reason)
 
     def _validate_band(self, err: Err) -> None:
         from pipelines.stages.methods import BAND_PARAM_KEYS

@@ -19,6 +19,7 @@ method     automatic choice
 ``tsm``    the same degree of freedom (axle or sprung-mass body acceleration) on the first two
            consecutive instrumented vehicles of the same model and parameters
 ``peaks``  every bridge acceleration sensor and every vehicle body acceleration
+``twin``   the body accelerometer of each instrumented vehicle that carries one (up to four)
 =========  ==================================================================================
 
 Explicit names (``sensors = ["a", "b"]``) override the choice; names missing from the asset info
@@ -48,6 +49,9 @@ from shm.meta import BridgeInfo, SensorInfo, TrainInfo, VehicleInfo
 
 __all__ = ["AUTO_RULES", "Selection", "SensorSelectionError", "available_sensors", "check_explicit",
            "required_sensors", "select_sensors"]
+
+MAX_TWIN_VEHICLES = 4
+"""Instrumented vehicles whose body accelerometers the ``twin`` method uses at most."""
 
 
 class SensorSelectionError(ValueError):
@@ -165,6 +169,20 @@ def _cwt_band(cfg: MethodConfig, bridge: BridgeInfo, train: TrainInfo | None) ->
     return Selection(tuple(picks[:2]))
 
 
+def _twin(cfg: MethodConfig, bridge: BridgeInfo, train: TrainInfo | None) -> Selection:
+    if train is None:
+        return Selection(skipped="no TrainInfo: the twin method needs vehicle body accelerometers")
+    per_vehicle = _vehicle_sensors(train)
+    picks = []
+    for index in sorted(per_vehicle):
+        bodies = sorted((s for s in per_vehicle[index] if s.dof == "body"), key=lambda s: s.name)
+        if bodies:
+            picks.append(bodies[0].name)
+    if not picks:
+        return Selection(skipped=f"train {train.train_id!r} has no vehicle body accelerometer")
+    return Selection(tuple(picks[:MAX_TWIN_VEHICLES]))
+
+
 def _span_mid(bridge: BridgeInfo) -> list[tuple[float, float, float]]:
     edges = bridge.span_edges_m()
     return [(float(edges[k]), float(edges[k + 1]), 0.5 * float(edges[k] + edges[k + 1]))
@@ -263,7 +281,7 @@ def _peaks(cfg: MethodConfig, bridge: BridgeInfo, train: TrainInfo | None) -> Se
 
 
 AUTO_RULES: dict[str, Callable[[MethodConfig, BridgeInfo, TrainInfo | None], Selection]] = {
-    "cwt": _cwt, "cwt_band": _cwt_band, "if": _if, "cadr": _cadr, "tsm": _tsm, "peaks": _peaks}
+    "cwt": _cwt, "cwt_band": _cwt_band, "if": _if, "cadr": _cadr, "tsm": _tsm, "peaks": _peaks, "twin": _twin}
 """Automatic choice per adapter (see the module docstring)."""
 
 

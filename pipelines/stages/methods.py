@@ -23,6 +23,8 @@ adapter    features (``shm.damage``)                           sensors
 ``cadr``   :func:`~shm.damage.cadr.cadr_features`               >= 3 bridge rotation sensors
 ``tsm``    :func:`~shm.damage.tsm.tsm_features`                 front and rear train accelerometers
 ``peaks``  peak accelerations for the EN 1990 code limits       bridge and/or train accelerometers
+``twin``   matched-subspace statistic, digital-twin templates       body accelerometers of the vehicles
+           (:mod:`pipelines.stages.twin_method`)
 =========  ==================================================  =========================================
 """
 
@@ -39,6 +41,7 @@ from pipelines.config import MethodConfig
 from pipelines.items import MethodOutput, PassData
 from pipelines.selection import Selection, SensorSelectionError, select_sensors
 from pipelines.stage import Stage
+from pipelines.stages.twin_method import twin_features, twin_index, twin_reference
 from shm.bundle import Bundle
 
 IndexOut = tuple[dict[str, float], float | None, dict[str, Any]]
@@ -57,6 +60,8 @@ class MethodAdapter:
     index: Callable[..., IndexOut]
     """``index(features, reference, config=None)``."""
     reference_type: type | None = None
+    pooled: bool = False
+    """The index reports per-zone statistics (``details["zone_statistics"]``) that a fleet score pools."""
 
 
 def _kw(cfg: MethodConfig, sel: Selection) -> dict[str, Any]:
@@ -347,6 +352,7 @@ METHODS: dict[str, MethodAdapter] = {
     "cadr": MethodAdapter(_cadr_features, _cadr_reference, _cadr_index),
     "tsm": MethodAdapter(_tsm_features, _tsm_reference, _tsm_index, TSMReference),
     "peaks": MethodAdapter(_peaks_features, None, _peaks_index),
+    "twin": MethodAdapter(twin_features, twin_reference, twin_index, pooled=True),
 }
 
 

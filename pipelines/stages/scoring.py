@@ -4,6 +4,12 @@ For each :class:`~pipelines.items.MethodOutput` the method's index function runs
 baseline's reference; ``score`` (1.0 at the method's threshold for the pass's speed, see
 :mod:`pipelines.baseline`) is added to the indices. Methods without a reference (``peaks``) report
 their indices as they are.
+Methods whose index reports per-zone statistics (``twin``) also get ``fleet_score``: the pooled
+statistic of the bridge's last ``N`` scored passes (the baseline's fleet calibration: ``N``, offsets,
+spread) over its threshold for the baseline's false-alarm rate per window, so 1.0 is the threshold as
+for ``score``; ``fleet_index`` is the pooled statistic, ``details["fleet_location_m"]`` the winning
+zone's centre. The window is the stage's state (a JSON list per bridge and method), so a restarted
+monitor keeps it; the first ``N − 1`` passes of a bridge carry no fleet score.
 A pass that is invalid, a method that failed, or a method skipped for want of suitable sensors
 gives a ``Result`` with ``valid = false`` and the reason in its details (``reason``, and
 ``skipped`` for a skipped method), so recordings show why nothing was concluded; ``pass_valid``
@@ -23,6 +29,31 @@ from shm.io.messages import Result
 from shm.io.topics import result_topic
 
 __all__ = ["ScoringStage", "score_output"]
+
+
+FleetState = dict[str, list[list[float]]]
+"""``"<bridge_id>|<method>"`` → the zone statistics of the last passes, oldest first."""
+
+
+def _with_fleet(res: Result, mb: Any, state: FleetState) -> tuple[FleetState, Result]:
+    zs = res.details.get("zone_statistics")
+    fleet = getattr(mb, "fleet", None)
+    if fleet is None or not res.details.get("valid") or not isinstance(zs, list) or len(zs) != len(fleet.offsets):
+        return state, res
+    key = f"{res.bridge_id}|{res.method}"
+    window = ([*state.get(key, []), [float(v) for v in zs]])[-fleet.passes:]
+    state = {**state, key: window}
+    if len(window) < fleet.passes:
+        return state, res
+    pooled, zone = fleet.pooled(window)
+    edges = res.details.get("zone_edges_m")
+    details = {**res.details, "fleet_passes": len(window)}
+    if isinstance(edges, list) and 0 <= zone < len(edges):
+        details["fleet_location_m"] = 0.5 * (float(edges[zone][0]) + float(edges[zone][1]))
+    indices = {**res.indices, "fleet_index": pooled,
+               "fleet_score": pooled / fleet.threshold if fleet.threshold > 0 else math.nan}
+    return state, Result(bridge_id=res.bridge_id, method=res.method, pass_id=res.pass_id, t_ns=res.t_ns,
+                         indices=indices, location_m=res.location_m, train_id=res.train_id, details=details)
 
 
 def score_output(out: MethodOutput, baseline: Baseline | None, adapter: str) -> Result:
@@ -69,8 +100,8 @@ def score_output(out: MethodOutput, baseline: Baseline | None, adapter: str) -> 
                   indices=indices, location_m=location, train_id=info.train_id, details=details)
 
 
-class ScoringStage(Stage[None]):
-    """Turn method outputs into published ``Result`` messages (stateless).
+class ScoringStage(Stage[FleetState]):
+    """Turn method outputs into published ``Result`` messages (state: the fleet windows).
 
     Parameters
     ----------
@@ -92,9 +123,18 @@ class ScoringStage(Stage[None]):
     def accepts(self, item: Any) -> bool:
         return isinstance(item, MethodOutput)
 
-    def initial_state(self) -> None:
-        return None
+    def initial_state(self) -> FleetState:
+        return {}
 
-    def step(self, state: None, item: Any) -> tuple[None, list[Any]]:
+    def step(self, state: FleetState, item: Any) -> tuple[FleetState, list[Any]]:
         res = score_output(item, self.baseline, self.adapters[item.method])
-        return None, [Outbound(result_topic(self.site, res.bridge_id, res.method), res, item.info)]
+        mb = self.baseline.get(item.method) if self.baseline is not None else None
+        if mb is not None:
+            state, res = _with_fleet(res, mb, state)
+        return state, [Outbound(result_topic(self.site, res.bridge_id, res.method), res, item.info)]
+
+    def restore(self, image: Any) -> FleetState:
+        if not isinstance(image, dict):
+            return {}
+        return {str(k): [[float(x) for x in row] for row in v if isinstance(row, list)]
+                for k, v in image.items() if isinstance(v, list)}

@@ -1,0 +1,193 @@
+"""The ``twin`` method: train-mounted matched-subspace detection with digital-twin templates.
+
+Features are the body accelerations of the instrumented vehicles on a position grid
+(:func:`shm.damage.subspace.profile_features`), with the pass's speed and, where the stream carries
+them, the measured vehicle load (``VehicleInfo.parameters["measured_load_n"]``) and the bridge
+temperature (mean of the ``temperature`` sensors) as covariates. The reference regresses the healthy
+features on those covariates and models the residual covariance; the damage templates and nuisance
+directions come from a digital twin of the bridge and vehicles built from the stream's ``BridgeInfo``
+and ``TrainInfo`` (published values), found through the ``shm.twins`` entry-point group, so this module
+never imports the simulator. The index is the largest zone statistic; its zone locates the damage.
+
+The per-zone statistics travel in the result's details (``zone_statistics``), so that the scoring
+stage can pool the last passes of a bridge (``fleet_score``, see :mod:`pipelines.stages.fleet`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from importlib.metadata import entry_points
+from typing import Any, Literal
+
+import numpy as np
+
+from pipelines.config import MethodConfig
+from pipelines.selection import Selection
+from shm.bundle import Bundle
+from shm.config import bind, param
+from shm.meta import BridgeInfo, TrainInfo
+
+__all__ = ["TwinFeatures", "TwinParams", "twin_features", "twin_index", "twin_params", "twin_reference"]
+
+_BANK_CACHE: OrderedDict[str, Any] = OrderedDict()
+"""Template banks by asset info, sensors, speeds and params: ``shm baseline`` fits the reference once per
+left-out pass, and the twin's templates do not depend on which healthy pass is left out."""
+_BANK_CACHE_SIZE = 8
+
+
+@dataclass(frozen=True)
+class TwinParams:
+    """``params`` of the ``twin`` method (``[methods.params]`` in the pipeline config)."""
+
+    wavelength_min_m: float = param(1.0, gt=0.0, le=10.0, doc="shortest wavelength kept; grid step = half of it, m")
+    before_m: float = param(2.0, ge=0.0, le=50.0, doc="profile before the bridge start, m")
+    after_m: float = param(8.0, ge=0.0, le=100.0, doc="profile after the bridge end, m")
+    zones_per_span: int = param(12, ge=1, le=100, doc="damage zones per span of the template bank")
+    overlap: bool = param(True, doc="add zones shifted by half a zone")
+    severity: float = param(0.2, gt=0.0, lt=1.0, doc="stiffness loss of the templates")
+    speed_degree: int = param(2, ge=0, le=4, doc="degree of the speed polynomial of the healthy regression")
+    covariance: Literal["spiked", "ledoit_wolf"] = param("spiked", doc="healthy residual covariance model")
+    nuisance: tuple[Literal["speed", "load", "stiffness"], ...] = param(
+        ("load",), doc="twin nuisance directions projected out of the templates")
+    twin_speeds: int = param(3, ge=1, le=9, doc="speeds across the healthy range at which the twin runs")
+    fleet_passes: int = param(10, ge=2, le=1000, doc="passes pooled by fleet_score")
+    twin: str = param("fe", doc="entry point of the shm.twins group that builds the templates")
+
+
+def twin_params(cfg: MethodConfig | None) -> TwinParams:
+    """The method's params bound to :class:`TwinParams` (``ConfigError`` names the bad key)."""
+    return bind(TwinParams, dict(cfg.params) if cfg is not None else {}, file="<pipeline>",
+                prefix=f"methods.{cfg.name if cfg is not None else 'twin'}.params")
+
+
+@dataclass(frozen=True)
+class TwinFeatures:
+    """Features of one pass and the asset info the twin is built from.
+
+    Parameters
+    ----------
+    profile
+        :class:`shm.damage.subspace.ProfileFeatures`.
+    bridge, train
+        The pass's asset info (what an operator knows: published values, no truth).
+    params
+        The method's params as JSON (so the reference and index use the settings the features had).
+    """
+
+    profile: Any
+    bridge: BridgeInfo
+    train: TrainInfo
+    params: str = "{}"
+
+    @property
+    def speed_mps(self) -> float:
+        return float(self.profile.speed_mps)
+
+
+def _measured_covariates(b: Bundle, sensors: tuple[str, ...]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    if b.train is not None:
+        veh = {s.vehicle for s in b.train.sensors if s.name in sensors}
+        loads = [float(v.parameters["measured_load_n"]) for v in b.train.vehicles
+                 if v.index in veh and "measured_load_n" in v.parameters]
+        if loads and all(math.isfinite(x) for x in loads):
+            out["load_n"] = float(np.mean(loads))
+    temps = [np.asarray(r.samples, dtype=float) for r in b.records.values() if r.quantity == "temperature"]
+    vals = np.concatenate(temps) if temps else np.array([])
+    vals = vals[np.isfinite(vals)]
+    if vals.size:
+        out["temperature_c"] = float(np.mean(vals))
+    return out
+
+
+def twin_features(b: Bundle, cfg: MethodConfig, sel: Selection) -> TwinFeatures:
+    """Profile features of the selected body accelerometers (see the module docstring)."""
+    from shm.damage.subspace import profile_features
+
+    p = twin_params(cfg)
+    if b.train is None:
+        raise ValueError("the twin method needs TrainInfo")
+    prof = profile_features(b, sensors=sel.sensors, wavelength_min_m=p.wavelength_min_m, before_m=p.before_m,
+                            after_m=p.after_m, covariates=_measured_covariates(b, sel.sensors))
+    return TwinFeatures(prof, b.bridge, b.train, json.dumps({f.name: getattr(p, f.name) for f in fields(p)}))
+
+
+def _twin_builder(name: str) -> Callable[..., Any]:
+    eps = [e for e in entry_points(group="shm.twins") if e.name == name]
+    if not eps:
+        known = ", ".join(sorted(e.name for e in entry_points(group="shm.twins"))) or "none installed"
+        raise ValueError(f"no digital twin {name!r} in the shm.twins entry points ({known})")
+    return eps[0].load()  # type: ignore[no-any-return]
+
+
+def _speed_grid(speeds: list[float], n: int) -> tuple[float, ...]:
+    """``n`` speeds spanning the healthy range rounded outwards to 0.5 m/s (stable when one pass is left out)."""
+    lo, hi = math.floor(min(speeds) * 2) / 2, math.ceil(max(speeds) * 2) / 2
+    if n == 1 or hi - lo < 0.25:
+        return (round(0.5 * (lo + hi), 3),)
+    return tuple(float(v) for v in np.linspace(lo, hi, n))
+
+
+def _bank(f0: TwinFeatures, speeds: tuple[float, ...], p: TwinParams) -> Any:
+    from shm.damage.subspace import TemplateBank, profile_features
+
+    key = json.dumps([repr(f0.bridge), repr(f0.train), f0.profile.sensors, speeds, f0.params], default=str)
+    if key in _BANK_CACHE:
+        _BANK_CACHE.move_to_end(key)
+        return _BANK_CACHE[key]
+    n_pos = f0.profile.position_m.shape[0]
+
+    def feats(b: Bundle) -> Any:
+        v = profile_features(b, sensors=f0.profile.sensors, wavelength_min_m=p.wavelength_min_m,
+                             before_m=p.before_m, after_m=p.after_m).vector
+        if v.shape[0] != len(f0.profile.sensors) * n_pos:
+            raise ValueError(f"the twin's profile has {v.shape[0]} values, the passes' "
+                             f"{len(f0.profile.sensors) * n_pos}")
+        return v
+
+    build = _twin_builder(p.twin)
+    zones = None
+    bank = build(f0.bridge, f0.train, f0.profile.sensors, speeds_mps=speeds, features=feats, severity=p.severity,
+                 zones_per_span=p.zones_per_span, overlap=p.overlap, zones=zones)
+    keep = [i for i, n in enumerate(bank.nuisance_names) if n in p.nuisance]
+    bank = TemplateBank(bank.speeds_mps, bank.zone_edges_m, bank.templates, bank.nuisance[:, keep, :],
+                        tuple(bank.nuisance_names[i] for i in keep))
+    _BANK_CACHE[key] = bank
+    while len(_BANK_CACHE) > _BANK_CACHE_SIZE:
+        _BANK_CACHE.popitem(last=False)
+    return bank
+
+
+def _params_of(f: TwinFeatures, config: MethodConfig | None) -> TwinParams:
+    if config is not None:
+        return twin_params(config)
+    return bind(TwinParams, {k: (tuple(v) if isinstance(v, list) else v) for k, v in json.loads(f.params).items()},
+                file="<features>", prefix="params")
+
+
+def twin_reference(fs: list[Any], config: MethodConfig | None = None) -> Any:
+    """The healthy :class:`shm.damage.subspace.SubspaceReference` (the twin's bank is cached)."""
+    from shm.damage.subspace import fit_subspace_reference
+
+    if not fs:
+        raise ValueError("twin: no healthy passes")
+    p = _params_of(fs[0], config)
+    speeds = _speed_grid([f.speed_mps for f in fs], p.twin_speeds)
+    bank = _bank(fs[0], speeds, p)
+    return fit_subspace_reference([f.profile for f in fs], bank, speed_degree=p.speed_degree,
+                                  covariates=("speed_mps", "load_n", "temperature_c"), covariance=p.covariance)
+
+
+def twin_index(f: Any, ref: Any, config: MethodConfig | None = None) -> tuple[dict[str, float], float | None,
+                                                                             dict[str, Any]]:
+    """``damage_index`` = the largest zone statistic; its zone centre is the location."""
+    from shm.damage.subspace import subspace_statistic
+
+    r = subspace_statistic(f.profile, ref)
+    return ({"damage_index": r.statistic}, r.location_m,
+            {"zone_statistics": [float(v) for v in r.zone_statistics], "in_range": r.in_range,
+             "zone_edges_m": np.asarray(ref.zone_edges_m).tolist()})

@@ -1,0 +1,530 @@
+"""Matched-subspace detection of local stiffness loss from train-mounted accelerations.
+
+A pass gives each instrumented vehicle's body acceleration as a function of the vehicle's position on
+the bridge (:func:`profile_features`). Against a healthy baseline learned from healthy passes
+(:func:`fit_subspace_reference`), a pass's residual ``r = y − μ(c)`` (``μ`` a regression on the
+operational covariates ``c``: speed and, where the stream measures them, load and temperature) is
+tested for each damage zone ``k`` of a bank of templates ``t_k`` — the change of the noise-free
+response caused by a stiffness loss in zone ``k``, from a digital twin of the bridge and vehicles
+(built outside :mod:`shm`, e.g. by :mod:`simulator.twin`) — with the nuisance directions ``N`` (the
+twin's derivatives with respect to speed, load and bending stiffness) projected out:
+
+.. math::
+
+    T_k = \\frac{t_{k\\perp}^T Σ^{-1} r}{\\sqrt{t_{k\\perp}^T Σ^{-1} t_{k\\perp}}}, \\qquad
+    t_{k\\perp} = t_k − N (N^T Σ^{-1} N)^{-1} N^T Σ^{-1} t_k,
+
+where ``Σ`` is the healthy residual covariance with Ledoit–Wolf shrinkage [1]_. ``T_k`` is the
+generalised-likelihood-ratio statistic of a known signal shape with unknown positive amplitude in
+Gaussian noise, invariant to the nuisance subspace (matched subspace detector [2]_); the detection
+index is ``max_k T_k`` (one-sided: a stiffness loss adds to the template's direction) and the winning
+zone locates the damage. Pooling ``n`` passes (:func:`pooled_statistic`) sums each zone's statistic
+and divides by ``√n``: the pooled index of healthy passes has the per-pass distribution, while a
+persistent damage signal grows as ``√n``.
+
+Glossary: ``p`` features (sensors × positions), ``K`` zones, ``q`` covariate terms.
+
+References
+----------
+.. [1] O. Ledoit, M. Wolf, "A well-conditioned estimator for large-dimensional covariance matrices",
+   J. Multivariate Anal. 88(2), 365-411 (2004).
+.. [2] L. L. Scharf, B. Friedlander, "Matched subspace detectors", IEEE Trans. Signal Process. 42(8),
+   2146-2157 (1994).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from shm.bundle import Bundle
+from shm.damage._bundle import pass_windows, record_on_grid, sensor_info
+from shm.dsp._checks import check_choice
+from shm.dsp.filters import butter_sos, filtfilt
+
+__all__ = [
+    "FleetCalibration",
+    "ProfileFeatures",
+    "SubspaceReference",
+    "SubspaceResult",
+    "TemplateBank",
+    "fit_subspace_reference",
+    "fleet_calibration",
+    "ledoit_wolf",
+    "pooled_statistic",
+    "profile_features",
+    "spiked_covariance",
+    "subspace_statistic",
+]
+
+
+@dataclass(frozen=True)
+class ProfileFeatures:
+    """Body accelerations of one pass on a position grid.
+
+    Parameters
+    ----------
+    sensors
+        Sensor names, one row of ``profiles`` each.
+    position_m
+        Grid of the reference point of each sensor's vehicle from the bridge start, m, shape ``(n,)``.
+    profiles
+        Low-passed accelerations on the grid, m/s², shape ``(n_sensors, n)``.
+    speed_mps
+        Mean traverse speed, m/s.
+    covariates
+        Operational covariates of the pass (``speed_mps`` and, when measured, e.g. ``load_factor``).
+    """
+
+    sensors: tuple[str, ...]
+    position_m: NDArray[np.float64]
+    profiles: NDArray[np.float64]
+    speed_mps: float
+    covariates: Mapping[str, float] = field(default_factory=dict)
+
+    @property
+    def vector(self) -> NDArray[np.float64]:
+        """The profiles concatenated, shape ``(p,)``."""
+        return np.asarray(self.profiles, dtype=np.float64).ravel()
+
+
+def profile_features(bundle: Bundle, *, sensors: Sequence[str], wavelength_min_m: float = 1.0,
+                     before_m: float = 2.0, after_m: float = 8.0, span: int | None = None,
+                     covariates: Mapping[str, float] | None = None) -> ProfileFeatures:
+    """Low-passed acceleration of each train-mounted ``sensor`` on a grid of its vehicle's position.
+
+    Parameters
+    ----------
+    bundle
+        The pass (odometry and train metadata needed).
+    sensors
+        Train-mounted acceleration sensors (e.g. the body accelerometer of each instrumented vehicle).
+    wavelength_min_m
+        Shortest wavelength kept, m: a zero-phase Butterworth low-pass at ``v / wavelength_min_m`` Hz, and
+        a grid step of ``wavelength_min_m / 4``. Cutting in wavelength keeps the features of passes at
+        different speeds comparable.
+    before_m, after_m
+        Grid extent before the span start and after the span end, m (the body keeps responding after it
+        leaves the damaged zone).
+    span
+        Restrict to one span, or ``None`` for the whole bridge.
+    covariates
+        Measured covariates to carry (``speed_mps`` is added).
+
+    Raises
+    ------
+    ValueError
+        If a sensor is not a train-mounted accelerometer or its record does not cover the grid.
+    """
+    if not sensors:
+        raise ValueError("profile_features needs at least one sensor")
+    if not (math.isfinite(wavelength_min_m) and wavelength_min_m > 0):
+        raise ValueError(f"wavelength_min_m={wavelength_min_m} must be > 0")
+    if not (before_m >= 0 and after_m >= 0 and math.isfinite(before_m + after_m)):
+        raise ValueError(f"before_m={before_m} and after_m={after_m} must be finite and >= 0")
+    dx = wavelength_min_m / 2.0
+    rows = []
+    speeds = []
+    grid = np.zeros(0)
+    for i, name in enumerate(sensors):
+        info = sensor_info(bundle, name)
+        if info.on != "vehicle" or info.quantity != "acceleration":
+            raise ValueError(f"sensor {name!r} is not a train-mounted accelerometer")
+        rec = bundle.record(name)
+        win = pass_windows(bundle, info, span=span)
+        if i == 0:
+            n = int(math.floor((win.length_m + before_m + after_m) / dx)) + 1
+            grid = np.asarray(win.x_start_m - before_m + dx * np.arange(n), dtype=np.float64)
+        x = np.asarray(rec.samples, dtype=np.float64)
+        if x.ndim != 1 or x.shape[0] < 32 or not np.all(np.isfinite(x)):
+            raise ValueError(f"record {name!r} is too short or not finite")
+        f_cut = win.speed_mps / wavelength_min_m
+        if f_cut < 0.45 * rec.fs_hz:
+            x = filtfilt(x, sos=butter_sos(fs_hz=rec.fs_hz, f_high_hz=f_cut, order=4))
+        t_ns = rec.t0_ns + np.round(np.arange(x.shape[0]) * 1e9 / rec.fs_hz).astype(np.int64)
+        pos = win.position_m(t_ns)
+        if pos[0] > grid[0] + dx or pos[-1] < grid[-1] - dx:
+            raise ValueError(f"record {name!r} covers positions [{pos[0]:.1f}, {pos[-1]:.1f}] m, the profile "
+                             f"needs [{grid[0]:.1f}, {grid[-1]:.1f}] m (before_m / after_m too long for the pass "
+                             "window?)")
+        rows.append(record_on_grid(x, t_ns, win, grid))
+        speeds.append(win.speed_mps)
+    speed = float(np.mean(speeds))
+    cov = {"speed_mps": speed, **{k: float(v) for k, v in (covariates or {}).items()}}
+    return ProfileFeatures(tuple(sensors), grid, np.stack(rows), speed, cov)
+
+
+@dataclass(frozen=True)
+class TemplateBank:
+    """Damage templates and nuisance directions from a digital twin, on the features' layout.
+
+    Parameters
+    ----------
+    speeds_mps
+        Speeds at which the twin was run, m/s, shape ``(n_s,)`` (increasing; one speed = constant).
+    zone_edges_m
+        Damage zones ``[x0, x1]`` from the bridge start, m, shape ``(K, 2)``.
+    templates
+        Change of the feature vector for the twin's stiffness loss in each zone, shape ``(n_s, K, p)``.
+    nuisance
+        Derivative-like nuisance directions (speed, load, stiffness, …), shape ``(n_s, m, p)``.
+    nuisance_names
+        Names of the nuisance directions.
+    """
+
+    speeds_mps: NDArray[np.float64]
+    zone_edges_m: NDArray[np.float64]
+    templates: NDArray[np.float64]
+    nuisance: NDArray[np.float64]
+    nuisance_names: tuple[str, ...] = ()
+
+    def at(self, speed_mps: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Templates ``(K, p)`` and nuisance ``(m, p)`` interpolated linearly in speed (clamped)."""
+        s = np.asarray(self.speeds_mps, dtype=np.float64)
+        if s.shape[0] == 1:
+            return np.asarray(self.templates[0]), np.asarray(self.nuisance[0])
+        v = float(np.clip(speed_mps, s[0], s[-1]))
+        j = int(np.clip(np.searchsorted(s, v) - 1, 0, s.shape[0] - 2))
+        w = (v - s[j]) / (s[j + 1] - s[j])
+        t = (1 - w) * self.templates[j] + w * self.templates[j + 1]
+        n = (1 - w) * self.nuisance[j] + w * self.nuisance[j + 1]
+        return np.asarray(t), np.asarray(n)
+
+
+def ledoit_wolf(x: NDArray[np.float64], /) -> tuple[NDArray[np.float64], float]:
+    """Ledoit–Wolf shrunk covariance of centred rows ``x`` (shape ``(n, p)``) and the shrinkage (0–1).
+
+    ``Σ = δ·μ·I + (1 − δ)·S`` with ``S = xᵀx/n``, ``μ = tr(S)/p`` and the optimal ``δ`` of [1]_ (Lemma
+    3.2, Theorem 3.2), estimated from the rows.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n, p = x.shape
+    if n < 2:
+        raise ValueError(f"need >= 2 rows, got {n}")
+    s = x.T @ x / n
+    mu = float(np.trace(s)) / p
+    d2 = float(np.sum((s - mu * np.eye(p)) ** 2))
+    if d2 <= 0:
+        return s, 0.0
+    sq = np.sum(x * x, axis=1)
+    xs = np.einsum("ij,jk,ik->i", x, s, x)
+    b2_bar = float(np.sum(sq**2 - 2 * xs + np.sum(s**2))) / n**2
+    b2 = min(b2_bar, d2)
+    delta = b2 / d2
+    return delta * mu * np.eye(p) + (1 - delta) * s, delta
+
+
+def spiked_covariance(x: NDArray[np.float64], /, *, dof: int | None = None,
+                      max_spikes: int | None = None) -> tuple[NDArray[np.float64], float, int]:
+    """Covariance ``σ²·I + V (Λ − σ²) Vᵀ`` of residual rows ``x`` (shape ``(n, p)``): white noise plus the
+    principal directions whose sample variance clears the Marchenko–Pastur edge ``σ²(1 + √(p/ν))²``.
+
+    ``ν`` (``dof``, default ``n``) is the residuals' degrees of freedom. ``σ²`` is the energy left outside
+    the ``k`` spikes per remaining degree of freedom; ``k`` and ``σ²`` are iterated to a fixed point. In a
+    few passes and many features, the shrunk sample covariance underestimates the noise outside the span
+    of the passes; this model keeps the noise floor and the few strong nuisance directions (the spiked
+    model of Johnstone 2001). Returns the covariance, ``σ²`` and ``k``.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n, p = x.shape
+    nu = n if dof is None else int(dof)
+    if nu < 2:
+        raise ValueError(f"need >= 2 degrees of freedom, got {nu}")
+    _, sv, vt = np.linalg.svd(x, full_matrices=False)
+    lam = sv**2 / nu
+    cap = min(nu - 1, len(lam) - 1) if max_spikes is None else min(max_spikes, nu - 1, len(lam) - 1)
+    k = 0
+    for _ in range(50):
+        sigma2 = float(np.sum(sv[k:] ** 2)) / max((nu - k) * p, 1)
+        edge = sigma2 * (1 + math.sqrt(p / nu)) ** 2
+        k_new = int(min(np.count_nonzero(lam > edge), cap))
+        if k_new == k:
+            break
+        k = k_new
+    v = vt[:k]
+    cov = sigma2 * np.eye(p) + (v.T * (lam[:k] - sigma2)) @ v
+    return cov, sigma2, k
+
+
+def _design(cov: Mapping[str, float] | Mapping[str, NDArray[np.float64]], names: Sequence[str],
+            centre: NDArray[np.float64], scale: NDArray[np.float64], speed_degree: int) -> NDArray[np.float64]:
+    """Design matrix ``[1, z_v, z_v², …, z_other…]`` of standardised covariates (rows = passes)."""
+    cols = [np.asarray(cov[k], dtype=np.float64) for k in names]
+    z = [(c - centre[i]) / scale[i] for i, c in enumerate(cols)]
+    n = np.atleast_1d(z[0]).shape[0] if z else 1
+    out = [np.ones(n)]
+    for i, k in enumerate(names):
+        zi = np.atleast_1d(z[i])
+        if k == "speed_mps":
+            out += [zi**d for d in range(1, speed_degree + 1)]
+        else:
+            out.append(zi)
+    return np.stack(out, axis=1)
+
+
+@dataclass(frozen=True)
+class SubspaceReference:
+    """The healthy reference of the matched-subspace detector (saveable: arrays and scalars only).
+
+    Parameters
+    ----------
+    sensors, position_m
+        Feature layout (sensor order, position grid, m).
+    covariate_names, covariate_centre, covariate_scale, speed_degree
+        Covariates of the regression, their standardisation and the speed polynomial degree.
+    coefficients
+        Regression of the features on the design, shape ``(q, p)``.
+    precision
+        ``Σ⁻¹`` of the healthy residuals (Ledoit–Wolf), shape ``(p, p)``.
+    shrinkage
+        Ledoit–Wolf shrinkage used.
+    covariate_range
+        Healthy minimum and maximum of each covariate, shape ``(n_cov, 2)``.
+    speeds_mps, zone_edges_m, templates, nuisance
+        The :class:`TemplateBank`.
+    n_passes
+        Healthy passes used.
+    """
+
+    sensors: tuple[str, ...]
+    position_m: NDArray[np.float64]
+    covariate_names: tuple[str, ...]
+    covariate_centre: NDArray[np.float64]
+    covariate_scale: NDArray[np.float64]
+    speed_degree: int
+    coefficients: NDArray[np.float64]
+    precision: NDArray[np.float64]
+    shrinkage: float
+    covariate_range: NDArray[np.float64]
+    speeds_mps: NDArray[np.float64]
+    zone_edges_m: NDArray[np.float64]
+    templates: NDArray[np.float64]
+    nuisance: NDArray[np.float64]
+    n_passes: int
+
+    @property
+    def bank(self) -> TemplateBank:
+        """The twin's templates."""
+        return TemplateBank(np.asarray(self.speeds_mps), np.asarray(self.zone_edges_m), np.asarray(self.templates),
+                            np.asarray(self.nuisance))
+
+    def expected(self, covariates: Mapping[str, float]) -> NDArray[np.float64]:
+        """The healthy feature vector at ``covariates``."""
+        x = _design(covariates, self.covariate_names, np.asarray(self.covariate_centre),
+                    np.asarray(self.covariate_scale), self.speed_degree)
+        return np.asarray((x @ self.coefficients)[0])
+
+    def in_range(self, covariates: Mapping[str, float]) -> bool:
+        """Whether every covariate lies inside the healthy range."""
+        rng = np.asarray(self.covariate_range)
+        return all(rng[i, 0] <= float(covariates[k]) <= rng[i, 1] for i, k in enumerate(self.covariate_names))
+
+
+def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBank, *, speed_degree: int = 2,
+                           covariates: Sequence[str] = ("speed_mps",),
+                           covariance: Literal["spiked", "ledoit_wolf"] = "spiked") -> SubspaceReference:
+    """Healthy reference from healthy passes' features and the twin's :class:`TemplateBank`.
+
+    Parameters
+    ----------
+    features
+        Healthy passes (same sensors and grid).
+    bank
+        Templates and nuisance directions on the same layout.
+    speed_degree
+        Degree of the speed polynomial of the regression (lowered when there are few passes).
+    covariates
+        Covariates to regress on; those a pass does not carry are dropped, as are constant ones.
+    covariance
+        Model of the healthy residual covariance: ``"spiked"`` (:func:`spiked_covariance`, default) or
+        ``"ledoit_wolf"`` (:func:`ledoit_wolf`).
+
+    Raises
+    ------
+    ValueError
+        With fewer than 4 passes, mismatched layouts, or templates of another length.
+    """
+    fs = list(features)
+    if len(fs) < 4:
+        raise ValueError(f"need >= 4 healthy passes, got {len(fs)}")
+    f0 = fs[0]
+    for f in fs[1:]:
+        if f.sensors != f0.sensors or f.position_m.shape != f0.position_m.shape:
+            raise ValueError("healthy passes have different sensors or position grids")
+    y = np.stack([f.vector for f in fs])
+    n, p = y.shape
+    if bank.templates.shape[-1] != p or bank.nuisance.shape[-1] != p:
+        raise ValueError(f"templates have {bank.templates.shape[-1]} features, the passes {p}")
+    names = [k for k in covariates if all(k in f.covariates and math.isfinite(f.covariates[k]) for f in fs)]
+    cols = {k: np.array([f.covariates[k] for f in fs]) for k in names}
+    names = [k for k in names if float(np.ptp(cols[k])) > 1e-9 * max(1.0, float(np.max(np.abs(cols[k]))))]
+    centre = np.array([float(np.mean(cols[k])) for k in names])
+    scale = np.array([float(np.std(cols[k])) for k in names])
+    n_other = sum(k != "speed_mps" for k in names)
+    deg = speed_degree if "speed_mps" in names else 0
+    while deg > 0 and 1 + deg + n_other > max(1, n // 4):
+        deg -= 1
+    if deg == 0 and "speed_mps" in names:
+        names.remove("speed_mps")
+        centre, scale = (np.array([float(np.mean(cols[k])) for k in names]),
+                         np.array([float(np.std(cols[k])) for k in names]))
+    x = _design(cols, names, centre, scale, deg)
+    coef = np.asarray(np.linalg.lstsq(x, y, rcond=None)[0], dtype=np.float64)
+    res = y - x @ coef
+    check_choice(covariance, "covariance", ("spiked", "ledoit_wolf"))
+    if covariance == "spiked":
+        sigma, _, _ = spiked_covariance(res, dof=max(n - x.shape[1], 2))
+        shrink = 0.0
+    else:
+        sigma, shrink = ledoit_wolf(res * math.sqrt(n / max(n - x.shape[1], 1)))
+    prec = np.asarray(np.linalg.inv(sigma), dtype=np.float64)
+    rng = np.array([[float(np.min(cols[k])), float(np.max(cols[k]))] for k in names]).reshape(len(names), 2)
+    return SubspaceReference(sensors=f0.sensors, position_m=np.asarray(f0.position_m), covariate_names=tuple(names),
+                             covariate_centre=centre, covariate_scale=scale, speed_degree=deg, coefficients=coef,
+                             precision=prec, shrinkage=float(shrink), covariate_range=rng,
+                             speeds_mps=np.asarray(bank.speeds_mps, dtype=np.float64),
+                             zone_edges_m=np.asarray(bank.zone_edges_m, dtype=np.float64),
+                             templates=np.asarray(bank.templates, dtype=np.float64),
+                             nuisance=np.asarray(bank.nuisance, dtype=np.float64), n_passes=n)
+
+
+@dataclass(frozen=True)
+class SubspaceResult:
+    """Per-pass result of :func:`subspace_statistic`.
+
+    Parameters
+    ----------
+    statistic
+        ``max_k T_k`` (standard normal per zone for a healthy pass in the linear-Gaussian model).
+    zone_statistics
+        ``T_k`` per zone, shape ``(K,)``.
+    zone
+        Index of the winning zone.
+    location_m
+        Centre of the winning zone from the bridge start, m.
+    in_range
+        Whether the pass's covariates lie in the healthy range.
+    """
+
+    statistic: float
+    zone_statistics: NDArray[np.float64]
+    zone: int
+    location_m: float
+    in_range: bool
+
+
+def _projected_templates(t: NDArray[np.float64], nuis: NDArray[np.float64],
+                         prec: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Templates with the nuisance span removed in the ``Σ⁻¹`` metric, scaled to unit ``Σ⁻¹`` norm."""
+    if nuis.size:
+        pn = prec @ nuis.T
+        g = nuis @ pn
+        t = t - (t @ pn) @ np.linalg.pinv(g) @ nuis
+    norm = np.sqrt(np.einsum("kp,pq,kq->k", t, prec, t))
+    return np.asarray(t / np.where(norm > 0, norm, np.inf)[:, None])
+
+
+def subspace_statistic(features: ProfileFeatures, reference: SubspaceReference) -> SubspaceResult:
+    """The matched-subspace statistic of one pass against ``reference`` (see the module docstring)."""
+    if features.sensors != reference.sensors or features.position_m.shape != reference.position_m.shape:
+        raise ValueError(f"the pass has sensors {list(features.sensors)} on {features.position_m.shape[0]} "
+                         f"positions, the reference {list(reference.sensors)} on {reference.position_m.shape[0]}")
+    missing = [k for k in reference.covariate_names if k not in features.covariates]
+    if missing:
+        raise ValueError(f"the pass lacks covariates {missing} the reference regresses on")
+    r = features.vector - reference.expected(features.covariates)
+    t, nuis = reference.bank.at(features.speed_mps)
+    prec = np.asarray(reference.precision)
+    w = _projected_templates(t, nuis, prec)
+    z = w @ (prec @ r)
+    k = int(np.argmax(z))
+    edges = np.asarray(reference.zone_edges_m)
+    return SubspaceResult(float(z[k]), z, k, float(0.5 * (edges[k, 0] + edges[k, 1])),
+                          reference.in_range(features.covariates))
+
+
+def pooled_statistic(zone_statistics: Sequence[Sequence[float]]) -> tuple[float, int]:
+    """Pooled statistic of several passes: ``max_k Σ_j T_jk / √n`` and the winning zone.
+
+    Summing the per-zone statistics of ``n`` passes is the matched filter on the passes' averaged
+    (whitened) residuals: noise averages down as ``1/√n`` while a persistent damage signal does not.
+    """
+    z = np.asarray(zone_statistics, dtype=np.float64)
+    if z.ndim != 2 or z.shape[0] == 0:
+        raise ValueError("need a (n_passes, n_zones) array with n_passes >= 1")
+    pooled = z.sum(axis=0) / math.sqrt(z.shape[0])
+    k = int(np.argmax(pooled))
+    return float(pooled[k]), k
+
+
+@dataclass(frozen=True)
+class FleetCalibration:
+    """Threshold of the pooled statistic over ``passes`` healthy passes.
+
+    Parameters
+    ----------
+    passes
+        Passes pooled per decision.
+    offsets
+        Healthy mean of each zone statistic (leave-one-out), shape ``(K,)``.
+    scale
+        Healthy spread of the zone statistics about ``offsets``.
+    threshold
+        ``(1 − false_alarm_rate)`` quantile of ``max_k`` of the pooled, standardised zone statistics.
+    false_alarm_rate
+        Chosen probability that a window of healthy passes exceeds ``threshold``.
+    """
+
+    passes: int
+    offsets: tuple[float, ...]
+    scale: float
+    threshold: float
+    false_alarm_rate: float
+
+    def pooled(self, zone_statistics: Sequence[Sequence[float]]) -> tuple[float, int]:
+        """``max_k Σ_j (T_jk − offset_k) / (scale·√n)`` of the passes given, and the winning zone."""
+        z = np.asarray(zone_statistics, dtype=np.float64)
+        if z.ndim != 2 or z.shape[1] != len(self.offsets):
+            raise ValueError(f"need (n, {len(self.offsets)}) zone statistics, got shape {z.shape}")
+        return pooled_statistic((z - np.asarray(self.offsets)) / self.scale)
+
+
+FLEET_DRAWS = 20000
+"""Monte Carlo draws of the healthy pooled maximum (its 1 % quantile then has a relative error of ~2 %)."""
+
+
+def fleet_calibration(zone_statistics: NDArray[np.float64], /, *, passes: int, false_alarm_rate: float,
+                      seed: int = 0) -> FleetCalibration:
+    """Calibrate the pooled statistic from healthy (leave-one-out) zone statistics, shape ``(n, K)``.
+
+    The zone statistics of a healthy pass are modelled as Gaussian with the healthy offsets, spread and
+    (Ledoit–Wolf) correlation; the sum over ``passes`` independent passes divided by ``√passes`` then has
+    the same distribution, and the threshold is the ``1 − false_alarm_rate`` quantile of its maximum over
+    zones, by Monte Carlo (:data:`FLEET_DRAWS` draws, seeded: the same healthy data give the same
+    threshold).
+    """
+    z = np.asarray(zone_statistics, dtype=np.float64)
+    if z.ndim != 2 or z.shape[0] < 4:
+        raise ValueError(f"need >= 4 healthy passes of zone statistics, got shape {z.shape}")
+    if not 0 < false_alarm_rate < 1:
+        raise ValueError(f"false_alarm_rate={false_alarm_rate} must lie in (0, 1)")
+    if passes < 1:
+        raise ValueError(f"passes={passes} must be >= 1")
+    mu = z.mean(axis=0)
+    dev = z - mu
+    scale = float(np.sqrt(np.sum(dev**2) / max((z.shape[0] - 1) * z.shape[1], 1)))
+    if not scale > 0:
+        raise ValueError("the healthy zone statistics do not vary: no spread to set a fleet threshold from")
+    cov, _ = ledoit_wolf(dev / scale)
+    d = np.sqrt(np.clip(np.diag(cov), 1e-12, None))
+    corr = cov / np.outer(d, d)
+    w, v = np.linalg.eigh(corr)
+    root = v * np.sqrt(np.clip(w, 0, None))
+    draws = np.random.default_rng(seed).standard_normal((FLEET_DRAWS, z.shape[1])) @ root.T
+    thr = float(np.quantile(draws.max(axis=1), 1 - false_alarm_rate))
+    return FleetCalibration(int(passes), tuple(float(x) for x in mu), scale, thr, float(false_alarm_rate))
