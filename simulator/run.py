@@ -488,6 +488,8 @@ def simulate_passes(scenario: Scenario, *, count: int | None = None, t_start_ns:
     run_start = t0
     for k in it:
         b = simulate_pass(scenario, pass_index=k, t_start_ns=t0, run_start_ns=run_start)
-        end = max([r.end_ns for r in b.records.values()] + [int(b.odometry.t_ns[-1]) if b.odometry else t0])
-        t0 = end + int(round(gap * NS_PER_S))
+        # the slow temperature streams do not move the next pass (unless they would overlap it)
+        ends = [int(b.odometry.t_ns[-1]) if b.odometry else t0]
+        end = max([r.end_ns for r in b.records.values() if r.quantity != "temperature"] + ends)
+        t0 = max(end + int(round(gap * NS_PER_S)), max([r.end_ns for r in b.records.values()] + ends))
         yield b
