@@ -128,12 +128,12 @@ class QuarterCarSpec:
     """Body, suspension, axle, tyre: body ``sqrt(k/m)/2π`` (axle held), axle hop ``sqrt((k + k_t)/m_a)/2π``
     (body held)."""
 
-    mass_kg: Dist = param(_u(1000.0, 2500.0))
-    axle_mass_kg: Dist = param(_u(400.0, 800.0))
-    body_hz: Dist = param(_u(0.8, 3.0))
+    mass_kg: Dist = param(_u(4000.0, 10000.0), doc="sprung mass carried by the axle, kg")
+    axle_mass_kg: Dist = param(_u(800.0, 1200.0))
+    body_hz: Dist = param(_u(0.8, 2.0))
     axle_hop_hz: Dist = param(_u(8.0, 20.0))
     damping_ratio: Dist = param(_u(0.05, 0.2))
-    tyre_damping_ratio: Dist = param(const(0.02))
+    tyre_damping_ratio: Dist = param(const(0.1), doc="c_t = 2ζ_t sqrt(k_t m_a)")
 
 
 @dataclass(frozen=True)
