@@ -58,10 +58,12 @@ __all__ = [
     "NUISANCES",
     "SEVERITY_STEP",
     "GroupLimit",
+    "GroupProblem",
     "Nuisance",
     "SensorResponse",
     "Sensitivities",
     "group_limit",
+    "group_problem",
     "limits",
     "noise_free",
     "noise_std_of",
@@ -355,24 +357,33 @@ def sensor_groups(sens: Sensitivities, /) -> dict[str, tuple[str, ...]]:
     return groups
 
 
-def group_limit(sens: Sensitivities, names: Sequence[str], /, *, group: str = "", order: int = 1) -> GroupLimit:
-    """d′₀, d′ and d′_r of the sensors ``names`` together (their samples concatenated).
+@dataclass(frozen=True)
+class GroupProblem:
+    """The detection problem of a sensor group: the sensors' samples concatenated (``n`` in all).
 
-    ``order`` 1 projects out ``J`` (eq. (3) of :mod:`shm.damage.detectability`); ``order`` 2 also the
-    curvature columns ``∂²y/∂ν²``, which makes the invariant detector blind to the second-order response
-    to each nuisance too (not to cross terms), at the price of a lower d′. d′_r always uses ``J`` alone
-    (a quadratic term of a Gaussian nuisance is not Gaussian).
+    ``sensitivities`` (n × q) holds the simulated nuisance columns then one gain column per sensor (its
+    healthy response on its own samples, zero elsewhere), named by ``labels`` with across-pass
+    ``spreads`` (q); ``curvatures`` (n × p) the simulated nuisances' second derivatives.
     """
-    if order not in (1, 2):
-        raise ValueError(f"order={order} must be 1 or 2")
+
+    sensors: tuple[str, ...]
+    signal: NDArray[np.float64]
+    signal_linear: NDArray[np.float64]
+    noise_std: NDArray[np.float64]
+    sensitivities: NDArray[np.float64]
+    curvatures: NDArray[np.float64]
+    spreads: NDArray[np.float64]
+    labels: tuple[str, ...]
+
+
+def group_problem(sens: Sensitivities, names: Sequence[str], /) -> GroupProblem:
+    """The concatenated arrays of the sensors ``names`` (in that order)."""
     by = {r.name: r for r in sens.sensors}
     unknown = [n for n in names if n not in by]
     if unknown or not names:
         raise ValueError(f"sensors {unknown or list(names)} are not in the study ({', '.join(by)})")
     rs = [by[n] for n in names]
     s = np.concatenate([r.signal for r in rs])
-    s_lin = np.concatenate([r.signal_linear for r in rs])
-    sigma = np.concatenate([np.full(r.signal.size, r.noise_std) for r in rs])
     cols = [np.concatenate([r.sensitivities for r in rs], axis=0)]
     spreads = list(sens.spreads)
     labels = list(sens.nuisances)
@@ -384,8 +395,27 @@ def group_limit(sens: Sensitivities, names: Sequence[str], /, *, group: str = ""
         cols.append(gains)
         spreads += [sens.gain_spread] * len(rs)
         labels += [f"gain_{r.name}" for r in rs]
-    jac = np.concatenate(cols, axis=1)
-    curv = np.concatenate([r.curvatures for r in rs], axis=0)
+    return GroupProblem(sensors=tuple(names), signal=s, signal_linear=np.concatenate([r.signal_linear for r in rs]),
+                        noise_std=np.concatenate([np.full(r.signal.size, r.noise_std) for r in rs]),
+                        sensitivities=np.concatenate(cols, axis=1),
+                        curvatures=np.concatenate([r.curvatures for r in rs], axis=0),
+                        spreads=np.asarray(spreads, dtype=np.float64), labels=tuple(labels))
+
+
+def group_limit(sens: Sensitivities, names: Sequence[str], /, *, group: str = "", order: int = 1) -> GroupLimit:
+    """d′₀, d′ and d′_r of the sensors ``names`` together (their samples concatenated).
+
+    ``order`` 1 projects out ``J`` (eq. (3) of :mod:`shm.damage.detectability`); ``order`` 2 also the
+    curvature columns ``∂²y/∂ν²``, which makes the invariant detector blind to the second-order response
+    to each nuisance too (not to cross terms), at the price of a lower d′. d′_r always uses ``J`` alone
+    (a quadratic term of a Gaussian nuisance is not Gaussian).
+    """
+    if order not in (1, 2):
+        raise ValueError(f"order={order} must be 1 or 2")
+    pr = group_problem(sens, names)
+    s, s_lin, sigma, jac, curv, spreads = (pr.signal, pr.signal_linear, pr.noise_std, pr.sensitivities,
+                                           pr.curvatures, pr.spreads)
+    labels = list(pr.labels)
     leak = _leaks(s, sigma, jac, curv * np.square(sens.steps) / 2.0)
     res = detectability(s, noise_std=sigma, sensitivities=jac, spreads=spreads)
     res_lin = detectability(s_lin, noise_std=sigma, sensitivities=jac, spreads=spreads)
