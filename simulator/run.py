@@ -20,6 +20,8 @@ Conventions
 
 Passes
 ------
+Pass 0 starts at ``t_start_ns`` (default ``passes.start``, else 0); pass k starts ``passes.gap_s`` after the
+structural streams of pass k − 1 end.
 Pass ``k`` draws, from ``numpy.random.default_rng(passes.seed + k)`` and in this order, a speed
 ``speed_mps + speed_spread_mps · N(0, 1)`` (at least 0.1 m/s), a mass factor ``1 + mass_spread · N(0, 1)``
 (at least 0.5) and a temperature ``temperature_c + temperature_spread_c · N(0, 1)``. Sensor noise of pass

@@ -1,0 +1,50 @@
+"""docs/configs.md lists every scenario key: one table per config dataclass, one row per field.
+
+Oracle: the dataclasses the binding accepts (``simulator.scenario``, ``simulator.measurement_config``,
+``simulator.trains``); the binding rejects any other key, so a key missing from the docs is undocumented
+and a documented key missing from the dataclasses would be rejected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+
+import pytest
+
+from simulator import measurement_config as mc
+from simulator import scenario as sc
+from simulator.trains import TrainPreset
+
+TABLES = {
+    "(top level)": sc.Scenario, "[bridge]": sc.BridgeConfig, "[bridge.published]": sc.PublishedBridge,
+    "[[bridge.damage]]": sc.DamageZone, "[[vehicles]]": sc.VehicleConfig, "[motion]": sc.MotionConfig,
+    "[track]": sc.TrackConfig, "[solver]": sc.SolverConfig, "[[sensors]]": sc.SensorConfig,
+    "[passes]": sc.PassesConfig, "[measurement.odometry]": mc.OdometryErrorConfig,
+    "[measurement.train_info]": mc.TrainInfoErrorConfig, "[measurement.sensors]": mc.SensorErrorConfig,
+    "[measurement.load]": mc.LoadWeighingConfig, "train preset file (configs/trains/*.toml)": TrainPreset,
+}
+TOML_NAMES = {"track_class": "class"}  # fields bound from another TOML key
+
+
+def _documented(repo_root: Path) -> dict[str, set[str]]:
+    text = (repo_root / "docs" / "configs.md").read_text()
+    out: dict[str, set[str]] = {}
+    for part in text.split("\n### `")[1:]:
+        heading, body = part.split("`", 1)
+        out[heading] = set(re.findall(r"^\| `([^`]+)` \|", body, flags=re.M))
+    return out
+
+
+@pytest.mark.parametrize("heading", sorted(TABLES))
+def test_every_key_is_documented_under_its_table(heading: str, repo_root: Path) -> None:
+    documented = _documented(repo_root)
+    keys = {TOML_NAMES.get(f.name, f.name) for f in dataclasses.fields(TABLES[heading])}
+    assert heading in documented, f"docs/configs.md has no table ### `{heading}`"
+    assert documented[heading] == keys
+
+
+def test_measurement_has_a_table_per_sub_table(repo_root: Path) -> None:
+    subs = {f"[measurement.{f.name}]" for f in dataclasses.fields(mc.MeasurementConfig)}
+    assert subs <= set(_documented(repo_root))
