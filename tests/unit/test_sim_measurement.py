@@ -351,3 +351,51 @@ def test_bad_measurement_keys_name_the_key(tables: dict[str, Any], key: str, rea
         scenario(**tables)
     assert exc.value.key == key and reason in exc.value.reason and exc.value.file == "test.toml"
 
+
+
+def test_vehicle_samples_are_taken_at_the_vehicle_clock_instants() -> None:
+    """Sample k of a vehicle sensor is the signal at true time (k/fs)/(1 + s) after the pass start."""
+    ppm = 5000.0  # large, so that the stretch within one pass is many samples' worth of phase
+    a, b = simulate_pass(scenario()), simulate_pass(scenario(measurement={"sensors": {"clock_skew_ppm": ppm}}))
+    from scipy.interpolate import CubicSpline
+
+    ra, rb = a.records["body"], b.records["body"]
+    t_true = np.arange(len(rb)) / rb.fs_hz / (1 + ppm * 1e-6)
+    expected = CubicSpline(np.arange(len(ra)) / ra.fs_hz, ra.samples)(t_true)  # the unskewed signal at those times
+    inner = slice(5, -5)  # away from the resampling edges
+    stretch = np.abs(rb.samples - ra.samples)[inner].max()
+    assert stretch > 0.01 * np.abs(ra.samples).max()  # the skew is visible in one pass
+    # cubic interpolation of a 200 Hz record of a ≤ 30 Hz response: errors far below the skew's own effect
+    assert np.abs(rb.samples - expected)[inner].max() < 0.01 * stretch
+
+
+def test_damage_onset_and_growth_per_pass() -> None:
+    zone = {"x_start_m": 4.0, "x_end_m": 6.0, "severity": 0.3, "onset_pass": 2, "growth_per_pass": 0.4}
+    steady = {"x_start_m": 1.0, "x_end_m": 2.0, "severity": 0.1}
+    s = scenario(bridge={"damage": [zone, steady]}, passes={"count": 5})
+    z = s.bridge.damage[0]
+    assert [z.severity_at(k) for k in range(5)] == [None, None, 0.3, pytest.approx(0.7), 0.99]  # capped
+    healthy = scenario(bridge={"damage": [steady]}, passes={"count": 5})
+    for k, b in enumerate(simulate_passes(s)):
+        assert b.truth is not None
+        sev = [d["severity"] for d in b.truth.damage]
+        assert sev == ([0.1] if k < 2 else [pytest.approx(z.severity_at(k)), 0.1])
+        ref = simulate_pass(healthy, pass_index=k)
+        same = np.array_equal(b.records["disp"].samples, ref.records["disp"].samples)
+        assert same == (k < 2)  # before the onset the bridge is the one without the zone
+    assert s.bridge.at_pass(0).damage == healthy.bridge.damage
+    assert healthy.bridge.at_pass(3) is healthy.bridge  # no onset or growth: one model for every pass
+
+
+def test_iso8601_start() -> None:
+    from shm.timebase import iso8601_to_ns, ns_to_iso8601
+
+    t = iso8601_to_ns("2026-12-18T06:00:00Z")
+    assert t == 1_797_573_600 * NS_PER_S and iso8601_to_ns("2026-12-18T07:00:00.000001+01:00") == t + 1000
+    assert ns_to_iso8601(t + 1500) == "2026-12-18T06:00:00.000001Z"
+    with pytest.raises(ValueError, match="before 1970"):
+        iso8601_to_ns("1969-12-31T23:59:59Z")
+    b = simulate_pass(scenario(passes={"start": "2026-12-18T06:00:00Z"}), t_start_ns=t)
+    assert b.records["acc"].t0_ns == t and b.axle_events[0].t_ns == t
+    first = next(iter(simulate_passes(scenario(passes={"start": "2026-12-18T06:00:00Z"}))))
+    assert first.records["acc"].t0_ns == t
