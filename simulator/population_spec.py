@@ -300,7 +300,7 @@ class DamageSpec:
         _check(err, "length_ratio", self.length_ratio, lo=0.0, hi=1.0, lo_open=True)
         _check(err, "severity", self.severity, lo=0.0, hi=1.0, hi_open=True)
         _check(err, "onset_pass", self.onset_pass, lo=0, integer=True)
-        _check(err, "growth_per_pass", self.growth_per_pass)
+        _check(err, "growth_per_pass", self.growth_per_pass, lo=0.0, hi=1.0, hi_open=True)
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,8 @@ def _table(d: dict[str, Any], path: list[str], lines: list[str]) -> None:
         lines.append(f"{_key(k)} = {_value(v, '.'.join([*path, k]))}")
     for k, v in d.items():
         if isinstance(v, dict):
-            lines.extend(["", "[" + ".".join(_key(p) for p in [*path, k]) + "]"])
+            if not v or any(not isinstance(x, dict) and not _is_table_array(x) for x in v.values()):
+                lines.extend(["", "[" + ".".join(_key(p) for p in [*path, k]) + "]"])  # else implied by its tables
             _table(v, [*path, k], lines)
     for k, v in d.items():
         if _is_table_array(v):
