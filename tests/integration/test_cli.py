@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-COMMANDS = ("demo", "simulate", "sweep", "record", "replay", "monitor", "analyze", "baseline", "info",
+COMMANDS = ("demo", "simulate", "sweep", "scenarios", "record", "replay", "monitor", "analyze", "baseline", "info",
             "dashboards")
 
 

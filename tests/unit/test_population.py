@@ -211,3 +211,17 @@ def test_toml_writer_round_trips() -> None:
     assert tomllib.loads(dumps(data, header="line one\nline two")) == data
     with pytest.raises(ValueError, match="finite"):
         dumps({"x": math.nan})
+
+
+def test_onset_and_growth_reach_the_damage_zone_and_load(tmp_path: Path) -> None:
+    path = tmp_path / "spec.toml"
+    path.write_text(SMOKE.read_text().replace("[damage]\nprobability = 0.5",
+                                              "[damage]\nprobability = 1.0\nonset_pass = {integers = [2, 5]}\n"
+                                              "growth_per_pass = 0.01"))
+    spec = load_population_spec(path)
+    draws = draw_population(spec, count=6, seed=3)
+    written = write_population(spec, draws, tmp_path / "out")
+    for d, f in zip(draws, written.files, strict=True):
+        zone = load_scenario(f).bridge.damage[0]
+        assert 2 <= zone.onset_pass <= 5 and zone.onset_pass == d.summary["onset_pass"]
+        assert zone.growth_per_pass == 0.01
