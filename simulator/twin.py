@@ -44,6 +44,9 @@ __all__ = ["NUISANCE", "twin_scenario", "template_bank", "zone_bank"]
 
 NUISANCE = ("speed", "load", "stiffness")
 """Nuisance directions of :func:`template_bank`, in order."""
+TWIN_MODES = 12
+"""Bridge modes of the twin (modal superposition): the body response to a local stiffness loss lives in the
+first few modes, and the modal kernel is several times faster than the full FE one."""
 REL_STEP = 0.01
 """Relative finite-difference step of the nuisance directions (1 %: inside the linear range of each)."""
 _VEHICLE_KEYS = frozenset(f.name for f in dataclasses.fields(VehicleConfig)) - {"model", "x0_m", "instrumented"}
@@ -92,14 +95,14 @@ def twin_scenario(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[Sensor
     if missing:
         raise ValueError(f"bridge {bridge.bridge_id!r} lacks published properties {missing}")
     span = max(bridge.spans_m)
-    n_el = elements_per_span or int(min(60, max(16, math.ceil(span / 1.0))))
+    n_el = elements_per_span or int(min(40, max(16, math.ceil(span / 1.5))))
     bcfg = BridgeConfig(spans_m=tuple(float(s) for s in bridge.spans_m), E_pa=float(props["E_pa"]),
                         I_m4=float(props["I_m4"]), mass_per_m_kg=float(props["mass_per_m_kg"]),
                         continuous=bool(bridge.continuous), elements_per_span=n_el,
                         damping_ratio=float(props["damping_ratio"]) if "damping_ratio" in props else None,
                         support_stiffness_n_per_m=(float(props["support_stiffness_n_per_m"])
                                                    if "support_stiffness_n_per_m" in props else None),
-                        bridge_id="twin")
+                        bridge_id="twin", modes=TWIN_MODES)
     offsets = [float(v.axle_offsets_m[0]) if v.axle_offsets_m else 0.0 for v in train.vehicles]
     train_len = max(float(max(v.axle_offsets_m)) if v.axle_offsets_m else 0.0 for v in train.vehicles)
     x_lead = -(before_m + train_len + 2.0)

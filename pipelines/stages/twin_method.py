@@ -124,21 +124,25 @@ def _twin_builder(name: str) -> Callable[..., Any]:
     return eps[0].load()  # type: ignore[no-any-return]
 
 
-def _speed_grid(speeds: list[float], n: int) -> tuple[float, ...]:
-    """``n`` speeds spanning the healthy range rounded outwards to 0.5 m/s (stable when one pass is left out)."""
-    lo, hi = math.floor(min(speeds) * 2) / 2, math.ceil(max(speeds) * 2) / 2
-    if n == 1 or hi - lo < 0.25:
-        return (round(0.5 * (lo + hi), 3),)
-    return tuple(float(v) for v in np.linspace(lo, hi, n))
+def _speed_range(speeds: list[float]) -> tuple[float, float]:
+    """The healthy speed range widened by :data:`SPEED_MARGIN_MPS` each way, m/s."""
+    return max(0.5, min(speeds) - SPEED_MARGIN_MPS), max(speeds) + SPEED_MARGIN_MPS
 
 
-def _bank(f0: TwinFeatures, speeds: tuple[float, ...], p: TwinParams) -> Any:
+SPEED_MARGIN_MPS = 0.5
+"""The twin runs a little beyond the healthy speeds, so that the reference fitted without one healthy pass
+(leave-one-out in ``shm baseline``) reuses the same templates."""
+
+
+def _bank(f0: TwinFeatures, speed_range: tuple[float, float], p: TwinParams) -> Any:
     from shm.damage.subspace import TemplateBank, profile_features
 
-    key = json.dumps([repr(f0.bridge), repr(f0.train), f0.profile.sensors, speeds, f0.params], default=str)
-    if key in _BANK_CACHE:
+    key = json.dumps([repr(f0.bridge), repr(f0.train), f0.profile.sensors, f0.params], default=str)
+    lo, hi = speed_range
+    hit = _BANK_CACHE.get(key)
+    if hit is not None and hit.speeds_mps[0] <= lo + SPEED_MARGIN_MPS and hit.speeds_mps[-1] >= hi - SPEED_MARGIN_MPS:
         _BANK_CACHE.move_to_end(key)
-        return _BANK_CACHE[key]
+        return hit
     n_pos = f0.profile.position_m.shape[0]
 
     def feats(b: Bundle) -> Any:
@@ -149,14 +153,15 @@ def _bank(f0: TwinFeatures, speeds: tuple[float, ...], p: TwinParams) -> Any:
                              f"{len(f0.profile.sensors) * n_pos}")
         return v
 
+    speeds = (0.5 * (lo + hi),) if p.twin_speeds == 1 else tuple(float(v) for v in np.linspace(lo, hi, p.twin_speeds))
     build = _twin_builder(p.twin)
-    zones = None
     bank = build(f0.bridge, f0.train, f0.profile.sensors, speeds_mps=speeds, features=feats, severity=p.severity,
-                 zones_per_span=p.zones_per_span, overlap=p.overlap, zones=zones)
+                 zones_per_span=p.zones_per_span, overlap=p.overlap)
     keep = [i for i, n in enumerate(bank.nuisance_names) if n in p.nuisance]
     bank = TemplateBank(bank.speeds_mps, bank.zone_edges_m, bank.templates, bank.nuisance[:, keep, :],
                         tuple(bank.nuisance_names[i] for i in keep))
     _BANK_CACHE[key] = bank
+    _BANK_CACHE.move_to_end(key)
     while len(_BANK_CACHE) > _BANK_CACHE_SIZE:
         _BANK_CACHE.popitem(last=False)
     return bank
@@ -176,8 +181,7 @@ def twin_reference(fs: list[Any], config: MethodConfig | None = None) -> Any:
     if not fs:
         raise ValueError("twin: no healthy passes")
     p = _params_of(fs[0], config)
-    speeds = _speed_grid([f.speed_mps for f in fs], p.twin_speeds)
-    bank = _bank(fs[0], speeds, p)
+    bank = _bank(fs[0], _speed_range([f.speed_mps for f in fs]), p)
     return fit_subspace_reference([f.profile for f in fs], bank, speed_degree=p.speed_degree,
                                   covariates=("speed_mps", "load_n", "temperature_c"), covariance=p.covariance)
 

@@ -251,6 +251,17 @@ def spiked_covariance(x: NDArray[np.float64], /, *, dof: int | None = None,
     return cov, sigma2, k
 
 
+def _spiked_precision(cov: NDArray[np.float64], sigma2: float, k: int, x: NDArray[np.float64],
+                      dof: int) -> NDArray[np.float64]:
+    """``Σ⁻¹ = (I − V diag(1 − σ²/λ) Vᵀ) / σ²`` of :func:`spiked_covariance` (no dense inverse)."""
+    if k == 0:
+        return np.eye(cov.shape[0]) / sigma2
+    _, sv, vt = np.linalg.svd(x, full_matrices=False)
+    lam = sv[:k] ** 2 / dof
+    v = vt[:k]
+    return np.asarray((np.eye(cov.shape[0]) - (v.T * (1.0 - sigma2 / lam)) @ v) / sigma2, dtype=np.float64)
+
+
 def _design(cov: Mapping[str, float] | Mapping[str, NDArray[np.float64]], names: Sequence[str],
             centre: NDArray[np.float64], scale: NDArray[np.float64], speed_degree: int) -> NDArray[np.float64]:
     """Design matrix ``[1, z_v, z_v², …, z_other…]`` of standardised covariates (rows = passes)."""
@@ -377,12 +388,14 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
     coef = np.asarray(np.linalg.lstsq(x, y, rcond=None)[0], dtype=np.float64)
     res = y - x @ coef
     check_choice(covariance, "covariance", ("spiked", "ledoit_wolf"))
+    dof = max(n - x.shape[1], 2)
     if covariance == "spiked":
-        sigma, _, _ = spiked_covariance(res, dof=max(n - x.shape[1], 2))
+        sigma, sigma2, k = spiked_covariance(res, dof=dof)
+        prec = _spiked_precision(sigma, sigma2, k, res, dof)
         shrink = 0.0
     else:
         sigma, shrink = ledoit_wolf(res * math.sqrt(n / max(n - x.shape[1], 1)))
-    prec = np.asarray(np.linalg.inv(sigma), dtype=np.float64)
+        prec = np.asarray(np.linalg.inv(sigma), dtype=np.float64)
     rng = np.array([[float(np.min(cols[k])), float(np.max(cols[k]))] for k in names]).reshape(len(names), 2)
     return SubspaceReference(sensors=f0.sensors, position_m=np.asarray(f0.position_m), covariate_names=tuple(names),
                              covariate_centre=centre, covariate_scale=scale, speed_degree=deg, coefficients=coef,

@@ -1,0 +1,269 @@
+"""Validation of the train-mounted detectors over a population of scenarios, against the information limit.
+
+Scenarios are drawn with the documented command (``shm scenarios sample SPEC --count N --seed S``) from
+``configs/populations/drive_by.toml`` (20 % stiffness loss over 8 % of a span, body accelerations at SNR
+20 dB, ISO 8608 A-C, 3 % load spread, load weighed to 1 %); a bridge temperature sensor (1 Hz, σ 0.1 °C)
+is added to each. Per scenario:
+
+* ``--baseline`` healthy passes fit each method's baseline (:func:`pipelines.baseline.fit_method_baseline`,
+  1 % false-alarm rate); ``--test`` further healthy passes and ``--damaged`` passes with the scenario's zone
+  are scored with the pipeline's adapters (the same code as ``shm baseline`` / ``shm analyze``);
+* per-pass ROC AUC (damaged vs healthy, :func:`sklearn.metrics.roc_auc_score`), the realised false-alarm
+  rate at the threshold (``score > 1``), the detection rate, the localisation error of detected passes
+  (% of the damaged span), and the same for ``fleet_score`` over windows of ``--fleet`` consecutive passes;
+* the information limit of the vehicle sensors (``simulator.detectability``: d′ of the whole noise-free
+  record with the speed, mass and temperature directions projected out) as a per-pass AUC ``Φ(d′/√2)``
+  (``limit``) and over ``--fleet`` passes ``Φ(d′√N/√2)``; and the known-signal limit without nuisances
+  (``limit_known``, d′₀): with speed, load and temperature measured on the stream a detector can do better
+  than ``limit`` (which treats their directions as unknown) but not better than ``limit_known``.
+
+Methods: ``twin`` (the matched-subspace detector with digital-twin templates) and, for comparison,
+``cwt_band`` (the band-limited body CWT index), both with their default params unless ``--params`` (JSON
+for the twin) says otherwise.
+
+Run (a development population; the held-out one with another seed, once)::
+
+    .venv/bin/python benchmarks/drive_by_validation.py --seed 1 --count 16 --workers 2 --out dev.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as dt
+import json
+import math
+import multiprocessing as mp
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from sklearn.metrics import roc_auc_score
+
+REPO = Path(__file__).resolve().parents[1]
+SPEC = REPO / "configs" / "populations" / "drive_by.toml"
+FALSE_ALARM = 0.01
+
+
+def _auc(healthy: np.ndarray, damaged: np.ndarray) -> float:
+    h, d = healthy[np.isfinite(healthy)], damaged[np.isfinite(damaged)]
+    if not h.size or not d.size:
+        return math.nan
+    return float(roc_auc_score(np.r_[np.zeros(h.size), np.ones(d.size)], np.r_[h, d]))
+
+
+def _markdown(df: pd.DataFrame) -> str:
+    """A markdown table (numbers to 3 significant digits)."""
+    def cell(v: Any) -> str:
+        if isinstance(v, float | np.floating):
+            return "" if not math.isfinite(v) else f"{v:.3g}"
+        return str(v).replace("|", "/")
+    lines = ["| " + " | ".join(map(str, df.columns)) + " |", "|" + "---|" * len(df.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def _windows(z: np.ndarray, n: int) -> np.ndarray:
+    return np.array([z[i:i + n] for i in range(0, z.shape[0] - n + 1)])
+
+
+def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
+    """Every figure of one scenario (see the module docstring)."""
+    warnings.simplefilter("ignore", RuntimeWarning)
+    from pipelines.baseline import fit_method_baseline
+    from pipelines.config import MethodConfig
+    from pipelines.selection import select_sensors
+    from pipelines.stages.methods import METHODS
+    from shm.damage.detectability import auc_from_d_prime
+    from simulator.detectability import group_limit, sensitivities
+    from simulator.run import simulate_pass
+    from simulator.scenario import SensorConfig, load_scenario
+
+    t0 = time.perf_counter()
+    sc = load_scenario(path)
+    zone = sc.bridge.damage[0]
+    edges = np.concatenate([[0.0], np.cumsum(sc.bridge.spans_m)])
+    span = int(np.searchsorted(edges, 0.5 * (zone.x_start_m + zone.x_end_m)) - 1)
+    span_m = float(sc.bridge.spans_m[span])
+    temp = SensorConfig(name="deck_temp", on="bridge", quantity="temperature", fs_hz=1.0,
+                        x_m=0.5 * sc.bridge.length_m, noise_std=0.1)
+    sc = dataclasses.replace(sc, sensors=(*sc.sensors, temp))
+    healthy = dataclasses.replace(sc, bridge=dataclasses.replace(sc.bridge, damage=()))
+    cfgs = {"twin": MethodConfig(name="twin", params=dict(args["params"])),
+            "cwt_band": MethodConfig(name="cwt_band")}
+    nb, nt, nd = args["baseline"], args["test"], args["damaged"]
+    feats: dict[str, dict[str, list[Any]]] = {m: {"base": [], "test": [], "dmg": []} for m in cfgs}
+    errors: dict[str, str] = {}
+    for group, scen, idx in (("base", healthy, range(nb)), ("test", healthy, range(nb, nb + nt)),
+                             ("dmg", sc, range(10_000, 10_000 + nd))):
+        for k in idx:
+            b = simulate_pass(scen, pass_index=k)
+            for m, cfg in cfgs.items():
+                sel = select_sensors(cfg, b.bridge, b.train)
+                try:
+                    feats[m][group].append(METHODS[cfg.adapter].features(b, cfg, sel))
+                except ValueError as exc:
+                    errors[m] = str(exc)
+                    feats[m][group].append(None)
+    t_sim = time.perf_counter() - t0
+    body = select_sensors(cfgs["twin"], b.bridge, b.train).sensors
+    row: dict[str, Any] = {"scenario": Path(path).stem, "spans": "+".join(f"{s:.0f}" for s in sc.bridge.spans_m),
+                           "cont": sc.bridge.continuous, "model": sc.vehicles[0].model if sc.vehicles else "",
+                           "speed": sc.motion.speed_mps, "track": sc.track.track_class,
+                           "zone_m": f"{zone.x_start_m:.1f}-{zone.x_end_m:.1f}"}
+    t1 = time.perf_counter()
+    sens = sensitivities(sc, zone, sensors=list(body), nuisances=("speed", "mass", "temperature"))
+    lim = group_limit(sens, body).result
+    row["limit"] = auc_from_d_prime(lim.d_prime)
+    row["limit_known"] = auc_from_d_prime(lim.d_prime_no_nuisance)
+    row[f"limit_{args['fleet']}"] = auc_from_d_prime(lim.d_prime, n_passes=args["fleet"])
+    t_lim = time.perf_counter() - t1
+    centre = 0.5 * (zone.x_start_m + zone.x_end_m)
+    for m, cfg in cfgs.items():
+        fb = [f for f in feats[m]["base"] if f is not None]
+        try:
+            t2 = time.perf_counter()
+            mb = fit_method_baseline(cfg, fb, false_alarm_rate=FALSE_ALARM, min_passes=5)
+            t_fit = time.perf_counter() - t2
+        except ValueError as exc:
+            row[f"{m}_auc"] = math.nan
+            errors[m] = str(exc)
+            continue
+        out: dict[str, Any] = {}
+        for group in ("test", "dmg"):
+            idx, score, loc, zs = [], [], [], []
+            t3 = time.perf_counter()
+            for f in feats[m][group]:
+                if f is None:
+                    idx.append(math.nan), score.append(math.nan), loc.append(math.nan)
+                    continue
+                ind, location, det = METHODS[cfg.adapter].index(f, mb.reference, cfg)
+                idx.append(ind["damage_index"])
+                score.append(mb.score(ind["damage_index"], f.speed_mps))
+                loc.append(location if location is not None else math.nan)
+                if "zone_statistics" in det:
+                    zs.append(det["zone_statistics"])
+            out[group] = (np.array(idx), np.array(score), np.array(loc), np.array(zs))
+            if m == "twin" and group == "dmg":
+                row["twin_s_per_pass"] = (time.perf_counter() - t3) / max(len(idx), 1)
+        (_, hs, _, hz), (_, ds, dl, dz) = out["test"], out["dmg"]
+        row[f"{m}_auc"] = _auc(hs, ds)
+        row[f"{m}_far"] = float(np.mean(hs[np.isfinite(hs)] > 1.0))
+        row[f"{m}_det"] = float(np.mean(ds[np.isfinite(ds)] > 1.0))
+        hit = np.isfinite(dl) & (ds > 1.0)
+        row[f"{m}_loc_pct"] = float(np.median(np.abs(dl[hit] - centre)) / span_m * 100) if hit.any() else math.nan
+        if m == "twin":
+            row["twin_fit_s"] = t_fit
+            n = args["fleet"]
+            if mb.fleet is not None and hz.shape[0] >= n and dz.shape[0] >= n:
+                ph = np.array([mb.fleet.pooled(w)[0] for w in _windows(hz, n)]) / mb.fleet.threshold
+                pdm = [mb.fleet.pooled(w) for w in _windows(dz, n)]
+                pd_ = np.array([p for p, _ in pdm]) / mb.fleet.threshold
+                zc = np.asarray(mb.reference.zone_edges_m).mean(axis=1)
+                row[f"fleet{n}_auc"] = _auc(ph, pd_)
+                row[f"fleet{n}_far"] = float(np.mean(ph > 1.0))
+                row[f"fleet{n}_det"] = float(np.mean(pd_ > 1.0))
+                row[f"fleet{n}_loc_pct"] = float(np.median(np.abs(zc[[k for _, k in pdm]] - centre)) / span_m * 100)
+    row["sim_s"] = t_sim
+    row["limit_s"] = t_lim
+    row["errors"] = "; ".join(f"{k}: {v}" for k, v in errors.items())
+    return row
+
+
+def _run(item: tuple[str, dict[str, Any]]) -> dict[str, Any]:
+    path, args = item
+    try:
+        return study(path, args)
+    except Exception as exc:  # noqa: BLE001 - one scenario's failure is reported in the table, not fatal
+        return {"scenario": Path(path).stem, "errors": f"{type(exc).__name__}: {exc}"}
+
+
+def summary(df: pd.DataFrame, fleet: int) -> pd.DataFrame:
+    """Population medians and target checks."""
+    ok = df[np.isfinite(df.get("twin_auc", pd.Series(dtype=float)))]
+    lim, auc = ok["limit"], ok["twin_auc"]
+    strong = ok[lim >= 0.85]
+    rows = {
+        "scenarios (valid / all)": f"{len(ok)} / {len(df)}",
+        "median per-pass limit (nuisance directions unknown)": f"{lim.median():.3f}",
+        "median per-pass limit (known signal, no nuisance)": f"{ok['limit_known'].median():.3f}",
+        "median twin AUC per pass": f"{auc.median():.3f}",
+        "median (twin AUC − limit)": f"{(auc - lim).median():+.3f}",
+        "twin AUC ≥ 0.85 where limit ≥ 0.85": f"{int((strong['twin_auc'] >= 0.85).sum())} / {len(strong)}",
+        "median cwt_band AUC per pass": f"{ok['cwt_band_auc'].median():.3f}" if "cwt_band_auc" in ok else "n/a",
+        f"median fleet-{fleet} AUC": f"{ok[f'fleet{fleet}_auc'].median():.3f}" if f"fleet{fleet}_auc" in ok else "n/a",
+        f"fleet-{fleet} AUC ≥ 0.99 where limit ≥ 0.85": (
+            f"{int((strong[f'fleet{fleet}_auc'] >= 0.99).sum())} / {len(strong)}" if f"fleet{fleet}_auc" in ok
+            else "n/a"),
+        "mean realised FAR per pass (chosen 0.01)": f"{ok['twin_far'].mean():.3f}",
+        f"mean realised FAR per {fleet}-pass window (chosen 0.01)": (
+            f"{ok[f'fleet{fleet}_far'].mean():.3f}" if f"fleet{fleet}_far" in ok else "n/a"),
+        "median localisation error of detected passes, % of span": f"{ok['twin_loc_pct'].median():.1f}",
+        f"median fleet-{fleet} localisation error, % of span": (
+            f"{ok[f'fleet{fleet}_loc_pct'].median():.1f}" if f"fleet{fleet}_loc_pct" in ok else "n/a"),
+        "twin index per pass, s (median)": f"{ok['twin_s_per_pass'].median():.4f}",
+        "twin baseline fit incl. twin templates, s (median)": f"{ok['twin_fit_s'].median():.1f}",
+    }
+    return pd.DataFrame({"figure": list(rows), "value": list(rows.values())})
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--spec", default=str(SPEC))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--count", type=int, default=16)
+    ap.add_argument("--baseline", type=int, default=30)
+    ap.add_argument("--test", type=int, default=30)
+    ap.add_argument("--damaged", type=int, default=30)
+    ap.add_argument("--fleet", type=int, default=10)
+    ap.add_argument("--params", default="{}", help="JSON params of the twin method")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", help="write the markdown tables here")
+    ap.add_argument("--csv", help="write the per-scenario table here")
+    a = ap.parse_args(argv)
+    args = {"baseline": a.baseline, "test": a.test, "damaged": a.damaged, "fleet": a.fleet,
+            "params": json.loads(a.params)}
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([sys.executable, "-m", "shm.cli.main", "scenarios", "sample", a.spec, "--count", str(a.count),
+                        "--seed", str(a.seed), "--out", tmp], check=True, stdout=subprocess.DEVNULL)
+        paths = sorted(str(p) for p in Path(tmp).glob("*.toml") if p.name != "spec.toml")
+        items = [(p, args) for p in paths]
+        rows = []
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(a.workers) as pool:
+            for i, r in enumerate(pool.imap(_run, items), 1):
+                rows.append(r)
+                print(f"[{i}/{len(items)}] {r.get('scenario')}: limit {r.get('limit', math.nan):.3f} "
+                      f"twin {r.get('twin_auc', math.nan):.3f} cwt_band {r.get('cwt_band_auc', math.nan):.3f} "
+                      f"fleet {r.get(f'fleet{a.fleet}_auc', math.nan):.3f} {r.get('errors', '')}",
+                      file=sys.stderr, flush=True)
+    df = pd.DataFrame(rows)
+    wall = time.perf_counter() - start
+    cols = [c for c in ("scenario", "spans", "cont", "model", "speed", "track", "zone_m", "limit", "limit_known",
+                        f"limit_{a.fleet}", "twin_auc", "twin_far", "twin_det", "twin_loc_pct", f"fleet{a.fleet}_auc",
+                        f"fleet{a.fleet}_far", f"fleet{a.fleet}_det", f"fleet{a.fleet}_loc_pct", "cwt_band_auc",
+                        "cwt_band_far", "errors") if c in df]
+    head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "
+            f"{platform.python_version()}, {a.workers} workers, {wall:.0f} s wall: `benchmarks/drive_by_validation.py "
+            f"--seed {a.seed} --count {a.count} --baseline {a.baseline} --test {a.test} --damaged {a.damaged} "
+            f"--fleet {a.fleet} --params '{a.params}'`")
+    text = "\n".join([head, "", _markdown(summary(df, a.fleet)), "",
+                      _markdown(df[cols])]) + "\n"
+    print(text)
+    if a.out:
+        Path(a.out).write_text(text)
+    if a.csv:
+        df.to_csv(a.csv, index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,164 @@
+"""Matched-subspace detector (shm.damage.subspace).
+
+Oracles: scikit-learn's Ledoit–Wolf estimator (an independent implementation); the spiked covariance
+model's known noise floor and spike count on synthetic data; the linear-Gaussian detection law (a
+healthy zone statistic is N(0, 1), a known amplitude A along a template gives mean A·‖t‖/σ); invariance
+to the nuisance span (a law of the projection); the fleet threshold's realised false-alarm rate; and
+the time → position mapping of the profile features (a signal that is a function of position only).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from sklearn.covariance import ledoit_wolf as sk_ledoit_wolf
+
+from shm.damage.subspace import (
+    ProfileFeatures,
+    TemplateBank,
+    fit_subspace_reference,
+    fleet_calibration,
+    ledoit_wolf,
+    pooled_statistic,
+    profile_features,
+    spiked_covariance,
+    subspace_statistic,
+)
+from shm.damage.synthetic import constant_speed_pass
+from shm.meta import SensorInfo, VehicleInfo
+
+P = 60          # features
+K = 5           # zones
+SIGMA = 0.1     # white noise of the synthetic features
+
+
+def _templates(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    x = np.linspace(0, 1, P)
+    t = np.stack([np.exp(-(((x - c) / 0.05) ** 2)) for c in np.linspace(0.15, 0.85, K)])
+    nuis = np.stack([np.sin(np.pi * x), np.cos(3 * np.pi * x)])
+    return t, nuis
+
+
+def _bank(t: np.ndarray, nuis: np.ndarray) -> TemplateBank:
+    return TemplateBank(speeds_mps=np.array([20.0]), zone_edges_m=np.array([[i, i + 1.0] for i in range(K)]),
+                        templates=t[None], nuisance=nuis[None], nuisance_names=("a", "b"))
+
+
+def _passes(rng: np.random.Generator, n: int, nuis: np.ndarray, *, add: np.ndarray | None = None
+            ) -> list[ProfileFeatures]:
+    x = np.linspace(0, 1, P)
+    mean = 0.5 * np.sin(7 * x)
+    out = []
+    for _ in range(n):
+        v = 20.0 + rng.normal(0, 0.5)
+        y = mean + 0.2 * (v - 20.0) * np.cos(5 * x) + rng.normal(0, 1.0, 2) @ nuis * 0.3
+        y = y + SIGMA * rng.standard_normal(P)
+        if add is not None:
+            y = y + add
+        out.append(ProfileFeatures(("s",), x, y[None, :], v, {"speed_mps": v}))
+    return out
+
+
+def test_ledoit_wolf_matches_scikit_learn() -> None:
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((25, 40)) @ np.diag(np.linspace(0.5, 2.0, 40))
+    cov, delta = ledoit_wolf(x)
+    ref, ref_delta = sk_ledoit_wolf(x, assume_centered=True)
+    assert delta == pytest.approx(ref_delta, rel=1e-10)
+    np.testing.assert_allclose(cov, ref, rtol=1e-10, atol=1e-12)
+
+
+def test_spiked_covariance_recovers_noise_floor_and_spikes() -> None:
+    rng = np.random.default_rng(1)
+    n, p, sigma = 60, 200, 0.3
+    v = np.linalg.qr(rng.standard_normal((p, 3)))[0].T
+    x = rng.standard_normal((n, 3)) * np.array([5.0, 3.0, 2.0]) @ v + sigma * rng.standard_normal((n, p))
+    cov, s2, k = spiked_covariance(x)
+    assert k == 3
+    # The noise floor from (n - k) * p residual degrees of freedom: relative sampling error ~ sqrt(2 / (n p)).
+    assert math.sqrt(s2) == pytest.approx(sigma, rel=0.05)
+    assert cov.shape == (p, p)
+
+
+def test_healthy_zone_statistics_are_standard_normal_and_damage_shifts_by_d_prime() -> None:
+    rng = np.random.default_rng(2)
+    t, nuis = _templates(rng)
+    ref = fit_subspace_reference(_passes(rng, 400, nuis), _bank(t, nuis), speed_degree=1)
+    z = np.array([subspace_statistic(f, ref).zone_statistics for f in _passes(rng, 400, nuis)])
+    # Mean 0 and spread 1 per zone within sampling error (400 passes: ±0.15 on the mean, ±10 % on the spread,
+    # with room for the reference's own estimation error).
+    assert np.all(np.abs(z.mean(axis=0)) < 0.2)
+    np.testing.assert_allclose(z.std(axis=0), 1.0, atol=0.12)
+    # A known amplitude along zone 2's template: T_2 shifts by A·‖t⊥‖/σ (white noise), t⊥ the template with
+    # the nuisance span projected out.
+    amp = 0.4
+    q, _ = np.linalg.qr(nuis.T)
+    t_perp = t[2] - q @ (q.T @ t[2])
+    expected = amp * np.linalg.norm(t_perp) / SIGMA
+    zd = np.array([subspace_statistic(f, ref).zone_statistics for f in _passes(rng, 200, nuis, add=amp * t[2])])
+    assert zd[:, 2].mean() == pytest.approx(expected, abs=0.25 + 0.05 * expected)
+    res = [subspace_statistic(f, ref) for f in _passes(rng, 50, nuis, add=3 * amp * t[2])]
+    assert np.mean([r.zone == 2 for r in res]) > 0.9
+    assert res[0].location_m == pytest.approx(2.5)
+
+
+def test_statistic_is_invariant_to_the_nuisance_span() -> None:
+    rng = np.random.default_rng(3)
+    t, nuis = _templates(rng)
+    ref = fit_subspace_reference(_passes(rng, 60, nuis), _bank(t, nuis), speed_degree=1)
+    f = _passes(rng, 1, nuis)[0]
+    moved = ProfileFeatures(f.sensors, f.position_m, f.profiles + (5.0 * nuis[0] - 2.0 * nuis[1])[None, :],
+                            f.speed_mps, f.covariates)
+    np.testing.assert_allclose(subspace_statistic(moved, ref).zone_statistics,
+                               subspace_statistic(f, ref).zone_statistics, atol=1e-8)
+
+
+def test_reference_rejects_mismatched_layouts() -> None:
+    rng = np.random.default_rng(4)
+    t, nuis = _templates(rng)
+    fs = _passes(rng, 10, nuis)
+    with pytest.raises(ValueError, match="features"):
+        fit_subspace_reference(fs, _bank(t[:, :-1], nuis[:, :-1]))
+    with pytest.raises(ValueError, match=">= 4"):
+        fit_subspace_reference(fs[:3], _bank(t, nuis))
+
+
+def test_pooled_statistic_is_the_scaled_sum() -> None:
+    z = np.array([[1.0, 2.0, 0.0], [3.0, 0.0, 1.0]])
+    value, zone = pooled_statistic(z)
+    assert zone == 0 and value == pytest.approx(4.0 / math.sqrt(2))
+
+
+def test_fleet_threshold_holds_its_false_alarm_rate() -> None:
+    rng = np.random.default_rng(5)
+    corr = 0.6 ** np.abs(np.subtract.outer(np.arange(K), np.arange(K)))
+    root = np.linalg.cholesky(corr)
+    healthy = 0.3 + 1.5 * rng.standard_normal((300, K)) @ root.T
+    cal = fleet_calibration(healthy, passes=10, false_alarm_rate=0.05)
+    windows = [(0.3 + 1.5 * rng.standard_normal((10, K)) @ root.T) for _ in range(4000)]
+    far = np.mean([cal.pooled(w)[0] > cal.threshold for w in windows])
+    # 4000 windows: binomial sigma 0.0034; 4 sigma plus the calibration's own error from 300 passes.
+    assert far == pytest.approx(0.05, abs=0.02)
+
+
+def test_profile_features_map_time_to_the_vehicle_position() -> None:
+    fs, speed, x0, L = 200.0, 15.0, -20.0, 24.0
+    dur = (L - x0 + 20.0) / speed
+    t = np.arange(int(round(dur * fs))) / fs
+    offset = 4.0  # the body of a two-axle vehicle with axles at 0 and 8 m behind the train's first axle
+    x_body = x0 + speed * t - offset
+    signal = np.sin(2 * np.pi * x_body / 6.0)  # a function of the body's position only
+    sensors = [SensorInfo(name="body", on="vehicle", quantity="acceleration", unit="m/s^2", fs_hz=fs, vehicle=0,
+                          dof="body")]
+    vehicles = (VehicleInfo(index=0, model="two_axle", axle_offsets_m=(0.0, 8.0)),)
+    b = constant_speed_pass(spans_m=(L,), speed_mps=speed, fs_hz=fs, duration_s=dur, x0_m=x0, vehicles=vehicles,
+                            sensors=sensors, signals={"body": signal})
+    f = profile_features(b, sensors=["body"], wavelength_min_m=1.0, before_m=2.0, after_m=5.0)
+    assert f.position_m[0] == pytest.approx(-2.0) and f.position_m[-1] == pytest.approx(L + 5.0, abs=0.5)
+    assert f.speed_mps == pytest.approx(speed, rel=1e-3)
+    # 6 m wavelength, far inside the 1 m low-pass: the profile is the signal at the grid positions.
+    np.testing.assert_allclose(f.profiles[0], np.sin(2 * np.pi * f.position_m / 6.0), atol=2e-3)
+    with pytest.raises(ValueError, match="covers positions"):
+        profile_features(b, sensors=["body"], after_m=30.0)
