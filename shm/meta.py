@@ -128,7 +128,9 @@ class TrainInfo:
     name: str = ""
 
     def axle_offsets_m(self) -> NDArray[np.float64]:
-        """All axle positions behind the first axle, sorted, m."""
+        """All axle positions behind the first axle, sorted, m (empty for a train without vehicles)."""
+        if not self.vehicles:  # the codec rejects such a train; a hand-made one must not crash here
+            return np.empty(0)
         return np.sort(np.concatenate([np.asarray(v.axle_offsets_m, float) for v in self.vehicles]))
 
 

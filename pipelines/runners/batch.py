@@ -48,9 +48,9 @@ def inbound_from_mcap(path: str | Path, *, dropped: dict[str, int] | None = None
     for raw in reader.messages():
         try:
             msg = decode(raw.channel.schema_name, bytes(raw.data))
-        except (DecodeError, KeyError, ValueError):
-            if dropped is not None:
-                dropped["malformed"] = dropped.get("malformed", 0) + 1
+        except DecodeError as exc:  # the codec raises nothing else (it range-checks every field)
+            if dropped is not None:  # per reason: "malformed", "non_finite", "out_of_range", "empty", ...
+                dropped[exc.reason] = dropped.get(exc.reason, 0) + 1
             continue
         yield Inbound(raw.topic, msg)
     if issues is not None:
@@ -129,7 +129,15 @@ def _drive(graph: Graph, path: str, fr: FileResult, take: Callable[[list[Any]], 
     """
     state = graph.initial_state()
     for item in inbound_from_mcap(path, dropped=fr.dropped, issues=fr.issues):
-        state, out = graph.step(state, item)
+        try:
+            state, out = graph.step(state, item)
+        except ConfigError:
+            raise
+        except Exception as exc:  # a stage failing on one message must not lose the whole file
+            fr.dropped["stage_error"] = fr.dropped.get("stage_error", 0) + 1
+            if fr.dropped["stage_error"] == 1:
+                fr.issues.append(f"a message on {item.topic} was skipped: {type(exc).__name__}: {str(exc)[:200]}")
+            continue
         take(out)
     state, out = graph.step(state, Idle())
     take(out)

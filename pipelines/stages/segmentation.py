@@ -54,6 +54,8 @@ class _Stream:
     shift_ns: int = 0  # correction applied after a clock jump (re-timing to the sequence)
     gap: tuple[int, int, int] | None = None  # unconfirmed forward gap: (first block index, prev end, new t0)
     anomalies: list[tuple[int, int, str]] = field(default_factory=list)
+    block_ns: int = 0  # duration of the last block accepted
+    suspect: SampleBlock | None = None  # a block far outside the recent sequence, held until confirmed
 
 
 @dataclass
@@ -131,6 +133,49 @@ class SegmentationStage(Stage[SegState]):
         s = st.streams.get(topic)
         if s is None:
             s = st.streams[topic] = _Stream(kind, owner, name)
+        if s.last_seq is None or s.last_end_ns is None or b.seq == s.last_seq + 1 or self._plausible(s, b):
+            if s.suspect is not None:  # the held block was a one-off: the stream went on where it was
+                s.suspect = None
+                self._drop(st, "sequence_outlier")
+            self._accept_block(st, topic, s, name, b)
+            return
+        held = s.suspect
+        tol = s_to_ns(self.config.max_clock_jump_s)
+        if held is not None and b.seq == held.seq + 1 and b.t0_ns + s.shift_ns >= held.end_ns + s.shift_ns - tol:
+            # Two consecutive blocks agree on the new sequence: the publisher restarted or really
+            # jumped. Continue from it; the time between is marked so that no pass spans the reset.
+            s.suspect = None
+            self._drop(st, "sequence_reset")
+            t_held = held.t0_ns + s.shift_ns
+            s.anomalies.append((s.last_end_ns, max(t_held, s.last_end_ns + 1), f"{name}: sequence reset"))
+            s.last_seq = held.seq - 1
+            self._accept_block(st, topic, s, name, held)
+            self._accept_block(st, topic, s, name, b)
+            return
+        if held is not None:
+            self._drop(st, "sequence_outlier")
+        # A sequence number far from the stream's recent range (or a jump far ahead in time) is held,
+        # not trusted: one such block must not become the high-water mark that every later block
+        # of the stream is judged against.
+        s.suspect = b
+
+    def _plausible(self, s: _Stream, b: SampleBlock) -> bool:
+        """Whether a non-consecutive block fits the stream: duplicates and late blocks (time not
+        ahead) are judged by :meth:`_accept_block`; a forward jump must agree with the time elapsed."""
+        assert s.last_seq is not None and s.last_end_ns is not None
+        tol = s_to_ns(self.config.max_clock_jump_s)
+        t0 = b.t0_ns + s.shift_ns
+        if t0 < s.last_end_ns - tol:
+            return b.seq <= s.last_seq  # behind in sequence and time: a duplicate or a late block
+        if b.seq <= s.last_seq:
+            return False  # sequence back but time forward: a restart, to be confirmed
+        dt_ns = t0 - s.last_end_ns
+        if dt_ns > s_to_ns(self.config.max_buffer_s):
+            return False
+        block_ns = max(s.block_ns, 1)
+        return b.seq - s.last_seq - 1 <= 2 * dt_ns // block_ns + 2
+
+    def _accept_block(self, st: SegState, topic: str, s: _Stream, name: str, b: SampleBlock) -> None:
         t0 = b.t0_ns + s.shift_ns
         tol = s_to_ns(self.config.max_clock_jump_s)
         if s.last_seq is not None and s.last_end_ns is not None:
@@ -152,7 +197,7 @@ class SegmentationStage(Stage[SegState]):
         if t0 != b.t0_ns:
             b = SampleBlock(b.stream, b.seq, t0, b.fs_hz, b.unit, b.quantity, b.samples)
         s.blocks.append(b)
-        s.last_seq, s.last_end_ns = b.seq, b.end_ns
+        s.last_seq, s.last_end_ns, s.block_ns = b.seq, b.end_ns, b.end_ns - b.t0_ns
         self._check_gaps(st, s, b.t0_ns, b.end_ns)
         self._advance(st, topic, st.streams[topic].last_end_ns or b.end_ns)
 
@@ -198,10 +243,19 @@ class SegmentationStage(Stage[SegState]):
                                info.name, msg)
         elif info.kind == "odometry" and isinstance(msg, OdometryBlock):
             if len(msg.odometry.t_ns):
-                st.odometry.setdefault(info.owner, []).append(msg)
-                self._advance(st, item.topic, int(msg.odometry.t_ns[-1]))
+                have = st.odometry.setdefault(info.owner, [])
+                t = msg.odometry.t_ns
+                if any(o.seq == msg.seq and np.array_equal(o.odometry.t_ns, t) for o in have[-64:]):
+                    self._drop(st, "duplicate")  # the same block again (e.g. a duplicated chunk)
+                    return
+                have.append(msg)
+                self._advance(st, item.topic, int(t[-1]))
         elif info.kind == "events" and isinstance(msg, AxleEvent):
-            st.events.setdefault((msg.bridge_id or info.owner, msg.train_id), []).append(msg)
+            evs = st.events.setdefault((msg.bridge_id or info.owner, msg.train_id), [])
+            if msg in evs:
+                self._drop(st, "duplicate")  # duplicates are recognised by content, not by arrival
+                return
+            evs.append(msg)
             self._advance(st, item.topic, msg.t_ns)
         elif info.kind == "bridge_info" and isinstance(msg, BridgeInfo):
             ov = self.overrides.get(msg.bridge_id)
@@ -248,7 +302,8 @@ class SegmentationStage(Stage[SegState]):
             enters = [e.t_ns for e in evs if e.kind == "enter"]
             t_in = min(enters) if enters else min(e.t_ns for e in evs)
             t_out = max(e.t_ns for e in evs if e.kind == "leave" and e.span == last_span)
-            if st.done.get(f"{bridge_id}/{train_id}", -1) >= t_in:
+            if st.done.get(f"{bridge_id}/{train_id}", -1) >= t_in or any(
+                    q.bridge_id == bridge_id and q.train_id == train_id and q.t_in == t_in for q in st.pending):
                 self._drop(st, "pass_already_done")
                 continue
             st.pending.append(_Pending(bridge_id, train_id, sorted(evs, key=lambda e: (e.t_ns, e.axle, e.span)),

@@ -1,8 +1,9 @@
 """Subscribing: validate every payload, count and skip malformed ones, queue the rest.
 
-Each received payload is checked against the schema of its topic (:func:`shm.io.topics.parse_topic`);
-a payload that does not decode is counted per key, logged once per key, and dropped, and the
-subscriber keeps running. Valid messages go to a queue that the consumer drains from its own
+Each received payload is checked against the schema of its topic (:func:`shm.io.topics.parse_topic`)
+and the limits of :mod:`shm.io.limits`; a payload that does not decode or fails a check is counted
+per key and per reason, logged once per key, and dropped, and the subscriber keeps running (no
+exception escapes into Zenoh's callback thread). Valid messages go to a queue that the consumer drains from its own
 thread: unbounded by default (with reliable, blocking publishers nothing is lost), or a **ring
 buffer** of ``ring_capacity`` messages for a slow consumer that prefers fresh data, which drops
 the oldest message when full and counts every drop. Sample-block sequence numbers feed
@@ -67,6 +68,7 @@ class SubscriberStats:
     unknown_topics: dict[str, int] = field(default_factory=dict)
     dropped: int = 0
     quality: dict[str, StreamQuality] = field(default_factory=dict)
+    reasons: dict[str, int] = field(default_factory=dict)
 
 
 class Subscriber:
@@ -99,11 +101,32 @@ class Subscriber:
         self.received = 0
         self.accepted = 0
         self.dropped = 0
-        self.malformed: dict[str, int] = {}
+        self.malformed: dict[str, int] = {}  # per topic
+        self.reasons: dict[str, int] = {}  # invalid messages per reason (DecodeError.reason, or "internal")
         self.unknown: dict[str, int] = {}
         self._sub = node.own(node.session.declare_subscriber(key, self._callback))
 
     def _callback(self, sample) -> None:  # type: ignore[no-untyped-def]
+        # Nothing may escape into Zenoh's thread: an exception there is only printed, and the message
+        # would be neither processed nor counted.
+        try:
+            self._receive(sample)
+        except Exception as exc:
+            topic = "?"
+            try:
+                topic = str(sample.key_expr)
+            except Exception:
+                pass
+            with self._lock:
+                self.received += 1
+                n = self.malformed.get(topic, 0)
+                self.malformed[topic] = n + 1
+                self.reasons["internal"] = self.reasons.get("internal", 0) + 1
+            if not n:
+                log.error("message on %s skipped: %s: %s", topic, type(exc).__name__, str(exc)[:200],
+                          exc_info=True)
+
+    def _receive(self, sample) -> None:  # type: ignore[no-untyped-def]
         # Zenoh may call this from several threads: counters and queue are updated under the lock.
         now = time.time_ns()
         topic = str(sample.key_expr)
@@ -139,6 +162,7 @@ class Subscriber:
             if error is not None:
                 n = self.malformed.get(topic, 0)
                 self.malformed[topic] = n + 1
+                self.reasons[error.reason] = self.reasons.get(error.reason, 0) + 1
             else:
                 self.accepted += 1
                 if block is not None:
@@ -175,7 +199,7 @@ class Subscriber:
         with self._lock:
             q = {t: tr.get() for t, tr in self._trackers.items()}
             return SubscriberStats(self.received, self.accepted, dict(self.malformed), dict(self.unknown),
-                                   self.dropped, q)
+                                   self.dropped, q, dict(self.reasons))
 
     def undeclare(self) -> None:
         """Stop receiving (also done when the session closes)."""

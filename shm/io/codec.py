@@ -7,6 +7,7 @@ published on Zenoh are exactly the bytes logged in MCAP.
 
 from __future__ import annotations
 
+import struct
 from typing import Any
 
 from shm.io import protowire
@@ -50,15 +51,26 @@ def encode(msg: Message) -> tuple[MessageSchema, bytes]:
 def decode(schema_name: str, data: bytes | memoryview) -> Any:
     """Parse ``data`` as a message of schema ``schema_name`` (e.g. ``"shm.SampleBlock"``).
 
+    This is the one boundary between untrusted bytes (network, files) and the rest of the system:
+    every field is range-checked (:mod:`shm.io.limits`), and no other exception escapes.
+
     Raises
     ------
     DecodeError
-        Unknown schema or invalid bytes.
+        Unknown schema or invalid bytes; :class:`~shm.io.errors.InvalidMessage` (a subclass) for a
+        message that parses but carries an implausible value. ``exc.reason`` is a short label for
+        counters.
     """
-    if schema_name == SAMPLE_BLOCK.name:
-        return protowire.decode_sample_block(data)
-    if schema_name == ODOMETRY.name:
-        return protowire.decode_odometry(data)
-    if schema_name in SCHEMAS:
-        return from_json(schema_name, data)
+    try:
+        if schema_name == SAMPLE_BLOCK.name:
+            return protowire.decode_sample_block(data)
+        if schema_name == ODOMETRY.name:
+            return protowire.decode_odometry(data)
+        if schema_name in SCHEMAS:
+            return from_json(schema_name, data)
+    except DecodeError:
+        raise
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError, RecursionError, struct.error) as exc:
+        # a decoder bug must not become a crash of the caller: the message is still just invalid
+        raise DecodeError(f"{schema_name}: {type(exc).__name__}: {str(exc)[:200]}") from None
     raise DecodeError(f"unknown schema {schema_name!r}")

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from shm.io.errors import DecodeError
+from shm.io.errors import DecodeError, InvalidMessage
+from shm.io.limits import MAX_BLOCK_SAMPLES, MAX_T_NS, check_block, check_str
 from shm.io.messages import OdometryBlock, SampleBlock
 from shm.meta import Odometry
 
@@ -262,7 +263,7 @@ def scan_sample_block(data: bytes | memoryview, *,
     except (IndexError, struct.error, UnicodeDecodeError, DecodeError):
         fast = None
     if fast is not None:
-        return fast
+        return _checked(fast)
     stream = unit = quantity = ""
     seq = t0 = 0
     fs = 0.0
@@ -307,7 +308,19 @@ def scan_sample_block(data: bytes | memoryview, *,
         raise DecodeError(f"SampleBlock {stream!r}: fs_hz={fs} must be finite and > 0")
     if f64 and f32:
         raise DecodeError(f"SampleBlock {stream!r}: both samples and samples_f32 are set")
-    return stream, seq, t0, fs, unit, quantity, (f32 or f64), ("<f4" if f32 else "<f8")
+    return _checked((stream, seq, t0, fs, unit, quantity, (f32 or f64), ("<f4" if f32 else "<f8")))
+
+
+def _checked(block: tuple[str, int, int, float, str, str, list[Any], str]
+             ) -> tuple[str, int, int, float, str, str, list[Any], str]:
+    """The scanned block if its header passes :func:`shm.io.limits.check_block` (and its names are short)."""
+    stream, _, t0, fs, unit, quantity, pieces, dtype = block
+    size = 8 if dtype == "<f8" else 4
+    n = sum(len(p) // size if isinstance(p, memoryview) else len(p) for p in pieces)
+    for name, text in (("stream", stream), ("unit", unit), ("quantity", quantity)):
+        check_str(text, f"SampleBlock {name}")
+    check_block(t0, fs, n, f"SampleBlock {stream[:40]!r}")
+    return block
 
 
 def _join(pieces: list[Any], dtype: str) -> NDArray[Any]:
@@ -352,4 +365,13 @@ def decode_odometry(data: bytes | memoryview) -> OdometryBlock:
     if not len(t) == len(x) == len(v):
         raise DecodeError(f"Odometry: array lengths differ (t_ns {len(t)}, position_m {len(x)}, "
                           f"speed_mps {len(v)})")
+    check_str(train_id, "Odometry train_id")
+    if len(t) > MAX_BLOCK_SAMPLES:
+        raise InvalidMessage(f"Odometry: {len(t)} samples exceed {MAX_BLOCK_SAMPLES}", "too_large")
+    if len(t) and int(np.abs(t).max()) > MAX_T_NS:  # abs of int64 min wraps negative: also caught below
+        raise InvalidMessage("Odometry: t_ns is not a plausible time stamp (|t| <= 2**62)")
+    if len(t) and int(t.min()) < -MAX_T_NS:
+        raise InvalidMessage("Odometry: t_ns is not a plausible time stamp (|t| <= 2**62)")
+    if np.isinf(x).any() or np.isinf(v).any():
+        raise InvalidMessage("Odometry: infinite position_m or speed_mps", "non_finite")
     return OdometryBlock(seq, Odometry(train_id, t, x, v))

@@ -14,7 +14,13 @@ and, from the block times of consecutive sequence numbers,
   two passes of a triggered recording; not a loss);
 - ``overlaps``: a block that starts before the previous one ended
 
-(time gaps and overlaps are judged between in-order blocks with consecutive sequence numbers).
+(time gaps and overlaps are judged between in-order blocks with consecutive sequence numbers), and
+
+- ``outliers``: a block whose sequence number lies more than :data:`MAX_SEQ_JUMP` from the stream's
+  range and is not followed by its successor (a corrupt or forged number: it does not move the
+  high-water mark);
+- ``resets``: such a jump confirmed by the next block (the publisher restarted its sequence);
+  counting starts afresh from it.
 """
 
 from __future__ import annotations
@@ -37,15 +43,20 @@ class StreamQuality:
     time_gaps: int = 0
     overlaps: int = 0
     malformed: int = 0
+    outliers: int = 0
+    resets: int = 0
 
     @property
     def ok(self) -> bool:
         """No loss, duplicate, reordering, overlap or malformed message."""
-        return not (self.missing or self.duplicates or self.out_of_order or self.overlaps or self.malformed)
+        return not (self.missing or self.duplicates or self.out_of_order or self.overlaps or self.malformed
+                    or self.outliers)
 
 
 #: Lost sequence numbers remembered individually (to recognise late arrivals); beyond this a loss is only counted.
 MAX_REMEMBERED_MISSING = 100_000
+#: A sequence number farther than this from the stream's range is held until its successor confirms it.
+MAX_SEQ_JUMP = 1_000_000
 
 
 @dataclass
@@ -69,6 +80,9 @@ class QualityTracker:
     _time_gaps: int = 0
     _overlaps: int = 0
     _malformed: int = 0
+    _outliers: int = 0
+    _resets: int = 0
+    _held: tuple[int, int, int, int, int] | None = None  # an unconfirmed far jump: seq, t0, end, samples, tol
 
     def _lose(self, first: int, stop: int) -> None:
         room = MAX_REMEMBERED_MISSING - len(self._missing)
@@ -92,6 +106,21 @@ class QualityTracker:
         tolerance_ns
             Largest start/end mismatch that still counts as contiguous (e.g. half a sample interval).
         """
+        if self._max_seq is not None and not self._min_seq - MAX_SEQ_JUMP <= seq <= self._max_seq + MAX_SEQ_JUMP:
+            held, self._held = self._held, (seq, t0_ns, end_ns, samples, tolerance_ns)
+            if held is None or seq != held[0] + 1:
+                self._blocks += 1
+                if held is not None:
+                    self._outliers += 1
+                return
+            self._resets += 1  # the jump is confirmed: count afresh from the held block
+            self._held = None
+            self._max_seq = None
+            self._blocks -= 1  # the held block was counted when it arrived
+            self.update(held[0], t0_ns=held[1], end_ns=held[2], samples=held[3], tolerance_ns=held[4])
+        elif self._held is not None:
+            self._held = None
+            self._outliers += 1
         self._blocks += 1
         if self._max_seq is None:
             self._max_seq = self._min_seq = seq
@@ -130,4 +159,5 @@ class QualityTracker:
         if self._missing_forgotten and not gaps:
             gaps = 1
         return StreamQuality(self._blocks, self._samples, len(missing) + self._missing_forgotten, gaps,
-                             self._duplicates, self._out_of_order, self._time_gaps, self._overlaps, self._malformed)
+                             self._duplicates, self._out_of_order, self._time_gaps, self._overlaps, self._malformed,
+                             self._outliers + (self._held is not None), self._resets)

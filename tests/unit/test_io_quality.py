@@ -39,9 +39,23 @@ def test_gaps_duplicates_and_out_of_order() -> None:
 def test_late_block_older_than_the_first_and_bounded_memory() -> None:
     q = _track([5, 6, 4]).get()
     assert (q.out_of_order, q.missing, q.duplicates) == (1, 0, 0)
-    tr = _track([0, 10**9])  # a huge jump: counted, not remembered one by one
+    tr = _track([0, 900_000])  # a large loss: counted, not remembered one by one
     q = tr.get()
-    assert q.missing == 10**9 - 1 and q.gaps == 1 and len(tr._missing) <= 100_000
+    assert q.missing == 900_000 - 1 and q.gaps == 1 and len(tr._missing) <= 100_000
+
+
+def test_one_far_sequence_number_is_an_outlier_not_a_high_water_mark() -> None:
+    # a forged or corrupt seq = 2**63 between 0..3 and 4..9: the stream is judged as if it were absent
+    q = _track([0, 1, 2, 3, 2**63, 4, 5, 6, 7, 8, 9]).get()
+    assert (q.outliers, q.missing, q.out_of_order, q.duplicates, q.resets) == (1, 0, 0, 0, 0)
+    assert not q.ok
+
+
+def test_a_far_jump_confirmed_by_its_successor_is_a_reset() -> None:
+    # a publisher restarted far away: two consecutive numbers agree, counting goes on from them
+    q = _track([10**9, 10**9 + 1, 10**9 + 2, 0, 1, 2, 3]).get()
+    assert (q.resets, q.outliers, q.missing, q.out_of_order, q.duplicates) == (1, 0, 0, 0, 0)
+    assert q.blocks == 7
 
 
 def test_pause_with_consecutive_sequence_numbers_is_a_time_gap_not_a_loss() -> None:
