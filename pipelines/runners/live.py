@@ -54,6 +54,7 @@ class MonitorCounters:
     results: int = 0
     alarms: int = 0
     malformed: int = 0
+    stage_errors: int = 0
 
 
 class LiveMonitor:
@@ -116,6 +117,7 @@ class LiveMonitor:
         self._last_rx = time.monotonic()
         self._idle_sent = False
         self._exported: dict[str, int] = {}
+        self._invalid: dict[str, int] = {}  # decode failures and stage errors here, by reason
         for topic, schema_name, data_hex in outbox:
             self._send(topic, bytes.fromhex(data_hex), schema_name)
         if outbox:
@@ -153,11 +155,11 @@ class LiveMonitor:
                 continue
             try:
                 msg = decode(info.schema.name, data)
-            except DecodeError:
+            except DecodeError as exc:
                 self.counters.malformed += 1
+                self._invalid[exc.reason] = self._invalid.get(exc.reason, 0) + 1
                 continue
-            self.state, out = self.graph.step(self.state, Inbound(topic, msg))
-            self._handle(out, time.time_ns())
+            self._step(Inbound(topic, msg), time.time_ns())
 
     # -- output ---------------------------------------------------------------------------------
     def _send(self, topic: str, data: bytes, schema_name: str) -> None:
@@ -236,9 +238,14 @@ class LiveMonitor:
         """Mirror the subscriber's and the segmentation's skip counters into the metrics."""
         if self.metrics is None:
             return
-        counts: dict[str, int] = {"malformed": sum(self.subscriber.malformed.values()) + self.counters.malformed,
-                                  "unknown_topic": sum(self.subscriber.unknown.values()),
+        # one counter per reason: "malformed" (bytes that do not parse, or a decoder failure), the
+        # limits' reasons ("non_finite", "out_of_range", "empty", "too_large", ...), and the stages'
+        counts: dict[str, int] = {"unknown_topic": sum(self.subscriber.unknown.values()),
                                   "queue_overflow": self.subscriber.dropped}
+        for src in (dict(self.subscriber.reasons), self._invalid):
+            for k, v in src.items():
+                k = "malformed" if k == "internal" else k
+                counts[k] = counts.get(k, 0) + v
         seg = self.state.get("segmentation")
         for k, v in getattr(seg, "dropped", {}).items():
             counts[k] = counts.get(k, 0) + v
@@ -263,13 +270,11 @@ class LiveMonitor:
                 self.recorder.add(inc.topic, inc.schema, inc.data, log_time_ns=inc.receive_ns, sequence=inc.seq)
             try:
                 msg = decode(inc.schema.name, inc.data)
-            except DecodeError:
+            except DecodeError as exc:
                 self.counters.malformed += 1
-                if self.metrics is not None:
-                    self.metrics.observe_drop("malformed")
+                self._invalid[exc.reason] = self._invalid.get(exc.reason, 0) + 1
                 continue
-            self.state, out = self.graph.step(self.state, Inbound(inc.topic, msg))
-            self._handle(out, inc.receive_ns)
+            self._step(Inbound(inc.topic, msg), inc.receive_ns)
         while self._acks:
             from pipelines.stages.alarm import Acknowledge
 
@@ -279,6 +284,9 @@ class LiveMonitor:
             except KeyError as exc:
                 log.warning("acknowledgement ignored: %s", exc)
                 continue
+            except Exception as exc:
+                log.error("acknowledgement %s/%s ignored: %s: %s", bridge_id[:80], rule[:80], type(exc).__name__, exc)
+                continue
             self._handle(out, time.time_ns())
         self._export_drops()
         now = time.monotonic()
@@ -287,9 +295,25 @@ class LiveMonitor:
             self._idle_sent = False
         elif not self._idle_sent and now - self._last_rx >= self.idle_s:
             self._idle_sent = True
-            self.state, out = self.graph.step(self.state, Idle(idle_s=float("inf")))
-            self._handle(out, time.time_ns())
+            self._step(Idle(idle_s=float("inf")), time.time_ns())
         return n
+
+    def _step(self, item: Any, rx_wall_ns: int) -> None:
+        """Step the graph with one input; an exception is logged and counted, never fatal.
+
+        Every input has passed the codec's checks, so an exception here is a bug in a stage; the
+        monitor must still not exit on input, so the message is skipped (``stage_error``) and the
+        monitor goes on with the state as the failing step left it.
+        """
+        try:
+            self.state, out = self.graph.step(self.state, item)
+        except Exception as exc:
+            self.counters.stage_errors += 1
+            self._invalid["stage_error"] = self._invalid.get("stage_error", 0) + 1
+            log.error("input on %s skipped: %s: %s", getattr(item, "topic", type(item).__name__),
+                      type(exc).__name__, str(exc)[:200], exc_info=self.counters.stage_errors == 1)
+            return
+        self._handle(out, rx_wall_ns)
 
     def run(self, stop: threading.Event, *, max_idle_s: float | None = None) -> None:
         """Poll until ``stop`` is set (or, with ``max_idle_s``, after that long without a message)."""
