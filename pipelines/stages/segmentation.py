@@ -258,9 +258,15 @@ class SegmentationStage(Stage[SegState]):
             evs.append(msg)
             self._advance(st, item.topic, msg.t_ns)
         elif info.kind == "bridge_info" and isinstance(msg, BridgeInfo):
+            if not msg.spans_m:  # the codec rejects these; a hand-made one must not replace a valid one
+                self._drop(st, "empty")
+                return
             ov = self.overrides.get(msg.bridge_id)
             st.bridges[msg.bridge_id] = ov.apply(msg) if ov is not None else msg
         elif info.kind == "train_info" and isinstance(msg, TrainInfo):
+            if not msg.vehicles or not any(v.axle_offsets_m for v in msg.vehicles):
+                self._drop(st, "empty")
+                return
             st.trains[msg.train_id] = msg
         elif info.kind in ("results", "alarms", "truth"):
             pass  # our own outputs, or truth, which pipelines never read
