@@ -19,7 +19,8 @@ adapter    features (``shm.damage``)                           sensors
 =========  ==================================================  =========================================
 ``cwt``    :func:`~shm.damage.cwt_index.cwt_features` (Bowe)    one train-mounted accelerometer
 ``cwt_band`` band-limited position-domain CWT, combined         body accelerometers of 1-2 vehicles
-``if``     :func:`~shm.damage.if_index.if_features` (Mostafa)  one bridge accelerometer
+``if``     :func:`~shm.damage.if_index.if_features` (Mostafa)  one bridge accelerometer (index: the
+           leaving-window spectral-peak shift)
 ``cadr``   :func:`~shm.damage.cadr.cadr_features`               >= 3 bridge rotation sensors
 ``tsm``    :func:`~shm.damage.tsm.tsm_features`                 front and rear train accelerometers
 ``peaks``  peak accelerations for the EN 1990 code limits       bridge and/or train accelerometers
@@ -250,11 +251,17 @@ def _if_reference(fs: list[Any], config: MethodConfig | None = None) -> Any:
 
 
 def _if_index(f: Any, ref: Any, config: MethodConfig | None = None) -> IndexOut:
+    """``damage_index`` = the relative drop of the leaving window's spectral peak (free vibration after the
+    last axle): docs/validation.md finds it reliable (AUC 1.00 at 20 % damage, 20 dB, rough track), while the
+    traverse IF difference δ of Mostafa et al. is not at these record lengths, so δ, its correlation ρ and
+    the ρ gate (``damage_like``: ρ ≥ 0.8, change attributed to damage) are reported beside it but do not gate
+    it: gating a reliable index by an unreliable one would only lose detections."""
     from shm.damage.if_index import if_damage_index
 
     r = if_damage_index(f, ref)
-    return ({"damage_index": r.delta, "rho": r.rho, "leaving_shift": r.leaving_shift,
-             "leaving_frequency_hz": f.leaving_frequency_hz},
+    return ({"damage_index": r.leaving_peak_shift, "traverse_delta": r.delta, "rho": r.rho,
+             "damage_like": float(r.damage_like), "leaving_shift": r.leaving_shift,
+             "leaving_peak_hz": f.leaving_peak_hz, "leaving_frequency_hz": f.leaving_frequency_hz},
             None, {"position_m": f.position_m.tolist(), "if_hz": f.if_hz.tolist(),
                    "baseline_if_hz": ref.if_hz.tolist()})
 
