@@ -128,6 +128,18 @@ def run_demo(*, out_dir: Path, scenario: str | None = None, baseline_passes: int
     cfg = load_pipeline_config(default_pipeline_path())
     alarms_path = cfg.resolve(cfg.alarms)
     alarms = load_alarm_config(alarms_path) if alarms_path else None
+    if alarms is not None:
+        from pipelines.rulecheck import check_rules
+
+        check_rules(alarms, cfg, file=str(alarms_path))
+    site = cfg.site or "demo"
+    cfg = dataclasses.replace(cfg, site=site)
+    # every run is a new monitoring session: a state file left by an earlier run would make the
+    # monitor skip the passes that run had already seen (the same recording, the same times)
+    state_path = res_dir / "monitor-state.json"
+    if state_path.exists():
+        state_path.unlink()
+        print(f"demo: removed {state_path} of an earlier run (each demo run starts clean)")
     print(f"demo: output folder {out.resolve()}")
     print(f"demo: scenario {scen_path.name}: {len(scen.bridge.spans_m)} span(s), {scen.bridge.length_m:.1f} m, "
           f"{len(scen.vehicles)} vehicle(s), {len(scen.sensors)} sensor(s)")
@@ -160,7 +172,7 @@ def run_demo(*, out_dir: Path, scenario: str | None = None, baseline_passes: int
         with open_session(ZenohConfig().with_endpoints(listen=(tcp(port),))) as mon_node, \
                 open_session(ZenohConfig().with_endpoints(connect=(tcp(port),))) as pub_node:
             mon = LiveMonitor(graph, node=mon_node, site=cfg.site, recorder=recorder, metrics=metrics,
-                              state_path=res_dir / "monitor-state.json", idle_s=0.3)
+                              state_path=state_path, idle_s=0.3)
             time.sleep(0.5)  # let the subscriber declaration reach the publishing peer
             sent: list[int] = []
             th = threading.Thread(target=lambda: sent.append(replay_recording(day_rec, pub_node, rate=rate, stop=stop)),

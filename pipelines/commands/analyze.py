@@ -21,11 +21,14 @@ def load_pipeline(args: argparse.Namespace, *, need_baseline: bool = True):  # t
     from pipelines.baseline import load_baseline
     from pipelines.config import load_pipeline_config
     from pipelines.demo import default_pipeline_path
+    from pipelines.rulecheck import check_rules
     from shm.alarms import load_alarm_config
 
     cfg = load_pipeline_config(args.config or default_pipeline_path())
     alarms_path = cfg.resolve(cfg.alarms)
     alarms = load_alarm_config(alarms_path) if alarms_path is not None else None
+    if alarms is not None:
+        check_rules(alarms, cfg, file=str(alarms_path))
     bpath = Path(args.baseline) if getattr(args, "baseline", None) else cfg.resolve(cfg.baseline)
     baseline = None
     if need_baseline and bpath is not None:

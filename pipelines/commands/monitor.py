@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from shm.cli import CommandError, Subparsers
 
@@ -25,6 +27,12 @@ def register(sub: Subparsers) -> None:
     p.add_argument("--metrics-port", type=int, help="serve Prometheus metrics on this port (0: any free port)")
     p.add_argument("--state", metavar="FILE", help="persist the monitor state here (crash recovery); "
                    "default: OUT.mcap.state.json with --record, else none")
+    p.add_argument("--fresh", action="store_true",
+                   help="start over: ignore and replace an existing state file (and overwrite --record's file)")
+    p.add_argument("--site", help="site to monitor (default: the config's site; empty there: the site of the data)")
+    p.add_argument("--quiet", action="store_true", help="no line per pass (alarm transitions are still printed)")
+    p.add_argument("--log-format", choices=("text", "json"), default="text",
+                   help="per-pass and per-alarm lines as text (default) or one JSON object per line")
     p.add_argument("--idle-s", type=float, default=1.0,
                    help="close finished passes after this quiet time, s (default 1; passes whose data are complete "
                    "close at once)")
@@ -63,17 +71,41 @@ def _run(args: argparse.Namespace) -> int:
     from shm.io.mcap_write import McapWriter
 
     cfg, alarms, baseline = load_pipeline(args, need_baseline=not args.acknowledge)
+    if args.site is not None:
+        from dataclasses import replace
+
+        cfg = replace(cfg, site=args.site)
     if args.acknowledge:
-        return _acknowledge(args, cfg.site)
+        return _acknowledge(args, cfg.site or "*")
     if args.idle_s <= 0:
         raise CommandError(f"--idle-s={args.idle_s} must be > 0")
-    graph = build_graph(cfg, baseline=baseline, alarms=alarms)
+    if args.exit_after_idle_s is not None and args.exit_after_idle_s <= 0:
+        raise CommandError(f"--exit-after-idle-s={args.exit_after_idle_s} must be > 0")
+
+    def graph_for(site: str):  # type: ignore[no-untyped-def]
+        from dataclasses import replace
+
+        return build_graph(replace(cfg, site=site), baseline=baseline, alarms=alarms)
+
+    graph = graph_for(cfg.site)
+    state_path = Path(args.state) if args.state else (Path(args.record + ".state.json") if args.record else None)
+    rec = Path(args.record) if args.record else None
+    if rec is not None and not rec.parent.is_dir():
+        raise CommandError(f"--record {rec}: folder {rec.parent} does not exist")
+    if state_path is not None and state_path.is_dir():
+        raise CommandError(f"--state {state_path}: is a folder, not a file")
+    if state_path is not None and state_path.exists():
+        if args.fresh:
+            state_path.unlink()
+        elif rec is not None and not rec.exists():
+            # the state of a session whose recording is gone: resuming it would skip every pass it had seen
+            raise CommandError(f"{state_path} holds the state of an earlier session whose recording {rec} is "
+                               "missing: run with --fresh to start over, or name the state file with --state")
+    emit = _emitter(args)
     metrics = MonitorMetrics(alarms)
     server = start_metrics_server(metrics, port=args.metrics_port) if args.metrics_port is not None else None
-    state_path = Path(args.state) if args.state else (Path(args.record + ".state.json") if args.record else None)
     recorder = None
-    if args.record:
-        rec = Path(args.record)
+    if rec is not None:
         if rec.exists() and state_path is not None and state_path.exists():
             # a restart after a crash: keep the killed run's file as it is, record the rest beside it
             rec = rec.with_name(f"{rec.stem}-resumed-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}{rec.suffix}")
@@ -81,13 +113,19 @@ def _run(args: argparse.Namespace) -> int:
     stop = stop_on_signals()
     try:
         with open_session(zenoh_config_from_args(args)) as node:
-            node.declare_token(cfg.site, "monitor")
-            mon = LiveMonitor(graph, node=node, site=cfg.site, recorder=recorder, metrics=metrics,
-                              state_path=state_path, idle_s=args.idle_s, query_info_s=1.0,
-                              notify=lambda line: print(f"monitor: {line}", file=sys.stderr, flush=True))
+            if cfg.site:
+                node.declare_token(cfg.site, "monitor")
+            try:
+                mon = LiveMonitor(graph, node=node, site=cfg.site, recorder=recorder, metrics=metrics,
+                                  state_path=state_path, idle_s=args.idle_s, query_info_s=1.0,
+                                  notify=lambda line: print(f"monitor: {line}", file=sys.stderr, flush=True),
+                                  events=emit, rebuild=graph_for)
+            except ValueError as exc:
+                raise CommandError(str(exc)) from None
             methods = ", ".join(m.name for m in cfg.methods)
             port = f", metrics on :{server.port}/metrics" if server is not None else ""
-            print(f"monitor: ready: site {cfg.site}, methods {methods}, baseline "
+            site = mon.site or "any (taken from the data)"
+            print(f"monitor: ready: site {site}, methods {methods}, baseline "
                   f"{'yes' if baseline else 'none'}{port}", file=sys.stderr, flush=True)
             last_flush = 0.0
             while not stop.is_set():
@@ -106,4 +144,21 @@ def _run(args: argparse.Namespace) -> int:
             recorder.close()
         if server is not None:
             server.close()
+    if mon.already_done and c.passes == 0:
+        print(f"monitor: no new pass: {mon.already_done} pass(es) had already been processed in the resumed state "
+              f"{state_path}; run with --fresh to analyse them again", file=sys.stderr, flush=True)
+        return 1
     return 0
+
+
+def _emitter(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """Print operator events (:mod:`pipelines.runners.events`) as text or JSON lines on stderr."""
+    from pipelines.runners.events import format_event
+
+    def emit(ev: dict[str, Any]) -> None:
+        if args.quiet and ev.get("event") == "pass":
+            return
+        line = json.dumps(ev) if args.log_format == "json" else f"monitor: {format_event(ev)}"
+        print(line, file=sys.stderr, flush=True)
+
+    return emit

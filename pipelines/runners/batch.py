@@ -2,8 +2,12 @@
 
 Per file, the segmentation, method and scoring stages run in a worker (serially, in a process pool,
 or on a Dask cluster); the alarm stage then runs once over every result in time order, in the
-parent, so alarm states carry over from one file to the next exactly as in one live run. The tidy
-table has one row per pass × method × metric.
+parent, so alarm states carry over from one file to the next exactly as in one live run. Files given
+twice (or byte-identical copies) are dropped first, and files whose passes overlap in time get one
+alarm sequence each (:mod:`pipelines.archive`). The tidy table has one row per pass × method × metric.
+
+The site: a configuration with ``site = ""`` analyses each file at the site of its topics; a
+configuration naming a site rejects a file recorded at another site (a ``ConfigError`` naming both).
 """
 
 from __future__ import annotations
@@ -147,10 +151,42 @@ def _drive(graph: Graph, path: str, fr: FileResult, take: Callable[[list[Any]], 
         fr.dropped[k] = fr.dropped.get(k, 0) + v
 
 
+def site_config(path: str, config: PipelineConfig) -> PipelineConfig:
+    """``config`` with the site of the recording ``path`` (``site = ""``), or checked against it.
+
+    Raises
+    ------
+    shm.config.ConfigError
+        When the file holds several sites and the configuration names none, or when the
+        configuration names a site the file has no data of.
+    """
+    from dataclasses import replace
+
+    from pipelines.archive import recording_sites
+
+    sites = recording_sites(path)
+    where = config.source or "<pipeline>"
+    if not config.site:
+        if len(sites) > 1:
+            raise ConfigError(where, "site", f"{path} holds data of sites {', '.join(sorted(sites))}: name the one "
+                              "to analyse (site = \"...\")")
+        return replace(config, site=next(iter(sites))) if sites else config
+    if sites and config.site not in sites:
+        raise ConfigError(where, "site", f"the pipeline analyses site {config.site!r}, but {path} was recorded at "
+                          f"site {', '.join(repr(x) for x in sorted(sites))} (set site = \"\" to take the site from "
+                          "the data)")
+    return config
+
+
 def results_of_file(path: str, config: PipelineConfig, baseline: Baseline | None) -> FileResult:
     """Run segmentation, methods and scoring over one file (no alarms)."""
-    graph: Graph = build_graph(config, baseline=baseline)
     fr = FileResult(file=path)
+    try:
+        config = site_config(path, config)
+    except ConfigError as exc:
+        fr.config_error = (exc.file, exc.key, exc.reason)
+        return fr
+    graph: Graph = build_graph(config, baseline=baseline)
     tally = _Tally(fr, config)
 
     def take(out: list[Any]) -> None:
@@ -188,6 +224,7 @@ def file_features(path: str, config: PipelineConfig) -> tuple[dict[str, list[Any
     shm.config.ConfigError
         When a method names sensors the recording's asset info does not have.
     """
+    config = site_config(path, config)
     graph = build_graph(config)
     feats: dict[str, list[Any]] = {}
     fr = FileResult(file=path)
@@ -236,7 +273,7 @@ def _threshold(alarms: AlarmConfig | None, baseline: Baseline | None, r: Result,
 
 
 def tidy_rows(file_results: Sequence[FileResult], *, alarms: AlarmConfig | None, baseline: Baseline | None,
-              levels: dict[tuple[str, str, str], str]) -> list[dict[str, Any]]:
+              levels: dict[tuple[str, ...], str]) -> list[dict[str, Any]]:
     """One row per pass × method × metric.
 
     A result without indices (invalid pass, method skipped or failed, no baseline) gives one row with
@@ -257,13 +294,14 @@ def tidy_rows(file_results: Sequence[FileResult], *, alarms: AlarmConfig | None,
             for metric, value in r.indices.items():
                 rows.append({**base, "metric": metric, "value": float(value),
                              "threshold": _threshold(alarms, baseline, r, metric),
-                             "alarm": levels.get((r.pass_id, r.method, metric), "")})
+                             "alarm": levels.get((fr.file, r.pass_id, r.method, metric),
+                                                 levels.get((r.pass_id, r.method, metric), ""))})
     return rows
 
 
 def run_batch(files: Sequence[str], config: PipelineConfig, *, baseline: Baseline | None,
               alarms: AlarmConfig | None, workers: int = 1, dask_address: str | None = None,
-              progress: Callable[[int], None] | None = None
+              progress: Callable[[int], None] | None = None, notes: list[str] | None = None
               ) -> tuple[list[FileResult], list[Alarm], list[dict[str, Any]]]:
     """Analyse ``files``; returns per-file results, the alarms and the tidy rows.
 
@@ -275,16 +313,26 @@ def run_batch(files: Sequence[str], config: PipelineConfig, *, baseline: Baselin
         Scheduler address of a Dask distributed cluster (overrides ``workers``).
     progress
         Called with the number of files finished so far.
+    notes
+        Receives one line per file dropped as a duplicate and per pair of files overlapping in time.
     """
+    from pipelines.archive import dedupe_files
+
+    files, dropped = dedupe_files(files)
+    if notes is not None:
+        notes.extend(dropped)
     out: list[FileResult] = []
     if dask_address:
         from dask.distributed import Client, as_completed
 
         with Client(dask_address) as client:
-            futs = [client.submit(results_of_file, f, config, baseline, pure=False) for f in files]
+            # absolute paths: a worker's working folder is not ours
+            name_of = {str(Path(f).resolve()): f for f in files}
+            futs = [client.submit(results_of_file, a, config, baseline, pure=False) for a in name_of]
             done: dict[str, FileResult] = {}
             for fut in as_completed(futs):
                 fr = fut.result()
+                fr.file = name_of[fr.file]
                 done[fr.file] = fr
                 if progress:
                     progress(len(done))
@@ -306,7 +354,19 @@ def run_batch(files: Sequence[str], config: PipelineConfig, *, baseline: Baselin
                 progress(i + 1)
     for fr in out:
         fr.raise_config_error()
-    results = [r for fr in out for r in fr.results]
-    alarm_msgs, levels = apply_alarms(results, alarms, site=config.site)
+    from pipelines.archive import find_overlaps, pass_spans
+
+    overlaps = find_overlaps({fr.file: pass_spans(fr.results) for fr in out})
+    if notes is not None:
+        notes.extend(o.describe() for o in overlaps)
+    site = config.site or next((r.details.get("site", "") for fr in out for r in fr.results), "") or "any"
+    if not overlaps:
+        results = [r for fr in out for r in fr.results]
+        alarm_msgs, levels2 = apply_alarms(results, alarms, site=site)
+        levels: dict[tuple[str, ...], str] = {k: v for k, v in levels2.items()}
+    else:  # passes of overlapping files are not one sequence: one alarm sequence per file
+        per_file = [(fr.file, *apply_alarms(fr.results, alarms, site=site)) for fr in out]
+        alarm_msgs = sorted((a for _, al, _ in per_file for a in al), key=lambda a: a.t_ns)
+        levels = {(f, *k): v for f, _, lv in per_file for k, v in lv.items()}
     rows = tidy_rows(out, alarms=alarms, baseline=baseline, levels=levels)
     return out, alarm_msgs, rows

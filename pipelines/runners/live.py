@@ -34,6 +34,7 @@ from typing import Any
 from pipelines.dashboards.metrics import MonitorMetrics
 from pipelines.graph import Graph, GraphState
 from pipelines.items import Idle, Inbound, Outbound, PassData
+from pipelines.runners.events import alarm_event, pass_event
 from shm.io.codec import decode, encode
 from shm.io.errors import DecodeError
 from shm.io.messages import Alarm, Result
@@ -85,12 +86,22 @@ class LiveMonitor:
         Called once per bridge, train and method with a line naming the sensors the method uses
         there, or why it does not run there (no suitable sensors, or configured sensors missing from
         the asset info).
+    events
+        Called with one dict per operator event (see :mod:`pipelines.runners.events`): ``resume``
+        (state restored), ``pass`` (a pass analysed: bridge, train, speed, each method's score or why
+        none), ``alarm`` (an alarm transition), ``already_done`` (a pass skipped because the resumed
+        state had processed it), ``site`` (the site adopted from the data).
+    rebuild
+        With ``site=""`` (any site), a function building the graph for the site of the first message
+        that arrives; the monitor then subscribes to ``shm/*/**`` until it knows its site.
     """
 
     def __init__(self, graph: Graph, *, node: Any, site: str, recorder: Any = None,
                  metrics: MonitorMetrics | None = None, state_path: Path | None = None, idle_s: float = 0.5,
                  query_info_s: float = 0.0, keep_published: int = 1_000,
-                 notify: Callable[[str], None] | None = None) -> None:
+                 notify: Callable[[str], None] | None = None,
+                 events: Callable[[dict[str, Any]], None] | None = None,
+                 rebuild: Callable[[str], Graph] | None = None) -> None:
         from pipelines.transport.publisher import Publisher
         from pipelines.transport.subscriber import Subscriber
 
@@ -102,20 +113,39 @@ class LiveMonitor:
         self.idle_s = idle_s
         self.counters = MonitorCounters()
         self.notify = notify
+        self.events = events
+        self.rebuild = rebuild
+        self.session: dict[str, Any] = {"passes": 0, "last_pass_id": "", "last_t_ns": 0, "site": site}
+        self.resumed: dict[str, Any] | None = None  # the restored session, when the state file existed
+        self.already_done = 0  # passes skipped because the resumed state had processed them
         self.skipped: dict[tuple[str, str, str], str] = {}  # (bridge, train, method) -> why it does not run
         self.sensors: dict[tuple[str, str, str], tuple[str, ...]] = {}  # (bridge, train, method) -> sensors used
         self.published: deque[Any] = deque(maxlen=keep_published)  # bounded: memory stays flat
         self.state: GraphState = graph.initial_state()
         outbox: list[list[str]] = []
         if state_path is not None and state_path.exists():
-            image = json.loads(state_path.read_text())
-            self.state = graph.restore(image["graph"])
+            try:
+                image = json.loads(state_path.read_text())
+                self.state = graph.restore(image["graph"])
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                raise ValueError(f"{state_path}: not a monitor state file ({type(exc).__name__}: {exc}); "
+                                 "remove it or start with --fresh") from None
             outbox = image.get("outbox", [])
+            self.session = {**self.session, **image.get("session", {})}
+            if not site and self.session.get("site"):
+                self.site = site = str(self.session["site"])
+                if rebuild is not None:
+                    self.graph = rebuild(site)
+            self.resumed = dict(self.session)
             log.info("restored monitor state from %s (%d message(s) in the outbox)", state_path, len(outbox))
+            self._event({"event": "resume", "state": str(state_path), "passes": int(self.session["passes"]),
+                         "last_pass_id": str(self.session["last_pass_id"]),
+                         "last_t_ns": int(self.session["last_t_ns"])})
         self.publisher = Publisher(node)
-        self.subscriber = Subscriber(node, f"shm/{site}/**")
+        self.subscriber = Subscriber(node, f"shm/{site or '*'}/**")
         self._last_rx = time.monotonic()
         self._idle_sent = False
+        self._done_at_start = getattr(self.state.get("segmentation"), "dropped", {}).get("pass_already_done", 0)
         self._exported: dict[str, int] = {}
         self._invalid: dict[str, int] = {}  # decode failures and stage errors here, by reason
         for topic, schema_name, data_hex in outbox:
@@ -125,13 +155,35 @@ class LiveMonitor:
         if query_info_s > 0:
             self._ask_info(node, query_info_s)
         self._acks: deque[tuple[str, str]] = deque()
-        self._ack_q = node.own(node.session.declare_queryable(f"shm/{site}/ack/**", self._on_ack))
+        self._ack_q = node.own(node.session.declare_queryable(f"shm/{site or '*'}/ack/**", self._on_ack))
+
+    def _event(self, ev: dict[str, Any]) -> None:
+        if self.events is not None:
+            self.events(ev)
+
+    def _adopt_site(self, topic: str) -> bool:
+        """With ``site=""``: take the site of the first sensor-side message; ``False`` for foreign topics."""
+        from shm.io.topics import parse_topic
+
+        info = parse_topic(topic)
+        if info is None:
+            return not self.site  # unknown topic: let the graph count it
+        if self.site:
+            return info.site == self.site
+        if info.kind in ("results", "alarms"):
+            return False  # some monitor's outputs: they say nothing about the data's site
+        self.site = info.site
+        self.session["site"] = info.site
+        if self.rebuild is not None:
+            self.graph = self.rebuild(info.site)
+        self._event({"event": "site", "site": info.site})
+        return True
 
     def _on_ack(self, query: Any) -> None:
         """``get shm/<site>/ack/<bridge_id>/<rule>``: an operator acknowledges an alarm (Zenoh's thread)."""
         parts = str(query.key_expr).split("/")
         try:
-            if len(parts) != 5:
+            if len(parts) != 5 or (self.site and parts[1] != self.site):
                 query.reply_err(f"expected shm/{self.site}/ack/<bridge_id>/<rule>, got {query.key_expr}")
                 return
             self._acks.append((parts[3], parts[4]))
@@ -145,13 +197,13 @@ class LiveMonitor:
         from shm.io.topics import parse_topic
 
         try:
-            replies = query_info(node, f"shm/{self.site}/info/**", timeout_s=timeout_s)
+            replies = query_info(node, f"shm/{self.site or '*'}/info/**", timeout_s=timeout_s)
         except Exception:  # no queryable on the network: the info arrives with the stream
             log.debug("asset-info query failed", exc_info=True)
             return
         for topic, data in sorted(replies.items()):
             info = parse_topic(topic)
-            if info is None:
+            if info is None or not self._adopt_site(topic):
                 continue
             try:
                 msg = decode(info.schema.name, data)
@@ -174,7 +226,7 @@ class LiveMonitor:
     def _persist(self, outbox: list[list[str]]) -> None:
         if self.state_path is None:
             return
-        image = {"graph": self.graph.snapshot(self.state), "outbox": outbox}
+        image = {"graph": self.graph.snapshot(self.state), "outbox": outbox, "session": self.session}
         tmp = self.state_path.with_suffix(self.state_path.suffix + ".tmp")
         with open(tmp, "w") as fh:
             json.dump(image, fh)
@@ -184,8 +236,13 @@ class LiveMonitor:
 
     def _handle(self, outputs: list[Any], rx_wall_ns: int) -> None:
         pending: list[list[str]] = []
+        passes: dict[str, tuple[PassData, list[Result]]] = {}
+        alarms: list[Alarm] = []
         for o in outputs:
             if isinstance(o, PassData):
+                passes[o.info.pass_id] = (o, [])
+                self.session = {**self.session, "passes": int(self.session["passes"]) + 1,
+                                "last_pass_id": o.info.pass_id, "last_t_ns": o.info.end_ns}
                 self.counters.passes += 1
                 self.counters.invalid_passes += 0 if o.info.valid else 1
                 if self.metrics is not None:
@@ -194,13 +251,20 @@ class LiveMonitor:
                 schema, data = encode(o.payload)
                 pending.append([o.topic, schema.name, data.hex()])
                 if isinstance(o.payload, Result):
+                    if o.payload.pass_id in passes:
+                        passes[o.payload.pass_id][1].append(o.payload)
                     self.counters.results += 1
                     self._note_skip(o.payload)
                     if self.metrics is not None:
                         for k, v in o.payload.indices.items():
                             self.metrics.observe_index(o.payload.bridge_id, o.payload.method, k, v)
                 elif isinstance(o.payload, Alarm):
+                    alarms.append(o.payload)
                     self.counters.alarms += 1
+        for pd, results in passes.values():
+            self._event(pass_event(pd, results))
+        for a in alarms:
+            self._event(alarm_event(a))
         if not pending:
             return
         self._persist(pending)
@@ -234,6 +298,15 @@ class LiveMonitor:
             if self.notify is not None:
                 self.notify(f"{where} uses {', '.join(names)}")
 
+    def _check_done(self) -> None:
+        """Announce passes the segmentation skipped because the resumed state had already processed them."""
+        seg = self.state.get("segmentation")
+        n = getattr(seg, "dropped", {}).get("pass_already_done", 0) - self._done_at_start
+        if n > self.already_done:
+            self.already_done = n
+            self._event({"event": "already_done", "count": n, "last_pass_id": str(self.session["last_pass_id"]),
+                         "state": str(self.state_path) if self.state_path else ""})
+
     def _export_drops(self) -> None:
         """Mirror the subscriber's and the segmentation's skip counters into the metrics."""
         if self.metrics is None:
@@ -259,11 +332,12 @@ class LiveMonitor:
     def poll(self, timeout_s: float = 0.1) -> int:
         """Process what has arrived (waiting up to ``timeout_s``); returns the messages handled."""
         batch = self.subscriber.drain(timeout_s)
-        own = (f"shm/{self.site}/results/", f"shm/{self.site}/alarms/")
         n = 0
         for inc in batch:
-            if inc.topic.startswith(own):
+            if inc.topic.startswith((f"shm/{self.site}/results/", f"shm/{self.site}/alarms/")):
                 continue  # our own outputs (or another monitor's)
+            if not self._adopt_site(inc.topic):
+                continue  # another site's data, or outputs while the site is unknown (one site per monitor)
             n += 1
             self.counters.messages += 1
             if self.recorder is not None:
@@ -326,5 +400,6 @@ class LiveMonitor:
         """Flush the graph (close open passes) and persist the final state."""
         self.state, out = self.graph.flush(self.state)
         self._handle(out, time.time_ns())
+        self._check_done()
         self._persist([])
         self.subscriber.undeclare()
