@@ -93,7 +93,7 @@ class SegmentationStage(Stage[SegState]):
     config
         Windows and validity limits.
     site
-        Only topics of this site are used.
+        Only topics of this site are used (``""``: every site).
     required_sensors
         Sensor names the methods need, or a function of the pass's ``BridgeInfo`` and ``TrainInfo``
         (``None`` when unknown) that names them; a pass waits for these (default: every stream seen).
@@ -235,7 +235,7 @@ class SegmentationStage(Stage[SegState]):
     def _intake(self, st: SegState, item: Inbound) -> None:
         info = parse_topic(item.topic)
         msg = item.payload
-        if info is None or info.site != self.site:
+        if info is None or (self.site and info.site != self.site):  # site "": every site
             self._drop(st, "foreign_topic")
             return
         if info.kind in ("bridge_sensor", "train_sensor") and isinstance(msg, SampleBlock):
