@@ -97,7 +97,7 @@ class BridgeConfig:
     support_damage: tuple[float, ...] = param((), ge=0.0, lt=1.0,
                                               doc="per-support stiffness loss in [0, 1), one per support")
     damage: tuple[DamageZone, ...] = param(())
-    bridge_id: str = param("B1", doc="identifier used in topics")
+    bridge_id: str = param("B1", doc="identifier used in topics", ident="id")
     chainage_m: float = param(0.0, doc="bridge start along the line, m")
     temperature_coefficient_per_c: float = param(0.0, doc="relative change of E per °C (e.g. -0.003)")
     reference_temperature_c: float = param(20.0, doc="temperature at which E = E_pa, °C")
@@ -300,8 +300,8 @@ class Scenario:
     sensors: tuple[SensorConfig, ...] = ()
     passes: PassesConfig = param(default_factory=PassesConfig)
     measurement: MeasurementConfig = param(default_factory=MeasurementConfig)
-    site: str = param("demo", doc="site name used in topics")
-    train_id: str = param("T1", doc="train identifier used in topics")
+    site: str = param("demo", doc="site name used in topics", ident="id")
+    train_id: str = param("T1", doc="train identifier used in topics", ident="id")
     name: str = param("", doc="human-readable scenario name")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
