@@ -74,7 +74,7 @@ class MethodConfig:
         Further keyword arguments of the method, checked by the adapter.
     """
 
-    name: str
+    name: str = param(ident="id")
     sensors: tuple[str, ...] | str = "auto"
     kind: str = ""
     band_hz: tuple[float, float] | None = None
@@ -166,7 +166,7 @@ class BridgeOverride:
         Corrected sensor positions from the bridge start, by sensor name, m.
     """
 
-    bridge_id: str
+    bridge_id: str = param(ident="id")
     spans_m: tuple[float, ...] | None = param(None, gt=0.0)
     continuous: bool | None = None
     chainage_m: float | None = None
@@ -209,7 +209,7 @@ class PipelineConfig:
         Site corrections of the bridges' metadata (:class:`BridgeOverride`).
     """
 
-    site: str = "demo"
+    site: str = param("demo", ident="optional_id")
     alarms: str = ""
     baseline: str = ""
     segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)

@@ -58,12 +58,12 @@ class AlarmRule:
         Healthy mean of the index and half the shift worth detecting, metric unit.
     """
 
-    name: str
-    method: str
-    metric: str
-    warning: float
-    alarm: float
-    bridge_id: str = "*"
+    name: str = param(ident="id")
+    method: str = param(ident="id")
+    metric: str = param(ident="id")
+    warning: float = param()
+    alarm: float = param()
+    bridge_id: str = param("*", ident="pattern")
     direction: Direction = "above"
     deadband: float = param(0.0, ge=0.0, doc="hysteresis, metric unit")
     on_delay_passes: int = param(1, ge=1, doc="consecutive passes to raise")
@@ -125,7 +125,7 @@ class CodeLimits:
     comfort_alarm: Literal["very_good", "good", "acceptable"] = "acceptable"
     comfort_method: str = "peaks"
     comfort_metric: str = "body_acc_peak_mps2"
-    bridge_id: str = "*"
+    bridge_id: str = param("*", ident="pattern")
 
     def _validate(self, err: Err) -> None:
         from shm.alarms.limits import COMFORT_LIMITS_MPS2
@@ -149,7 +149,7 @@ class AlarmConfig:
         Built-in EN 1990 rules to add.
     """
 
-    site: str = "demo"
+    site: str = param("demo", ident="optional_id")
     rules: tuple[AlarmRule, ...] = ()
     code_limits: CodeLimits = field(default_factory=CodeLimits)
 

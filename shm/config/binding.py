@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from collections.abc import Callable
@@ -17,7 +18,26 @@ from typing import Any, Literal, TypeVar, get_args, get_origin
 
 from shm.config.errors import ConfigError
 
-__all__ = ["bind", "param"]
+__all__ = ["ID_RE", "PATTERN_RE", "bind", "check_id", "param"]
+
+#: Identifiers used in topics and metric labels (sites, bridges, trains, rules, methods): a letter or
+#: digit, then letters, digits, ``_``, ``-`` or ``.``, at most 64 characters; never ``..``. Topic
+#: separators (``/``), Zenoh wildcards (``*``, ``$``), whitespace, quotes and control characters are
+#: excluded, so an id is safe in a key expression, a file name and a PromQL label value.
+ID_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}")
+#: Glob patterns over identifiers (``north-*``, ``B?``): the identifier characters plus ``*`` and ``?``.
+PATTERN_RE = re.compile(r"[A-Za-z0-9_.\-*?]{1,64}")
+
+
+def check_id(value: str, *, pattern: bool = False) -> str | None:
+    """Why ``value`` is not a safe identifier (or glob pattern), or ``None`` when it is."""
+    rx = PATTERN_RE if pattern else ID_RE
+    if rx.fullmatch(value) is None or ".." in value:
+        what = "a glob pattern of identifiers" if pattern else "an identifier"
+        return (f"{value!r} is not {what}: use 1 to 64 letters, digits, '_', '-' or '.'"
+                + (" and the wildcards '*' and '?'" if pattern else "") + ", starting with a letter or digit, "
+                "without '..' (ids appear in topics, file names and metric labels)")
+    return None
 
 T = TypeVar("T")
 
@@ -33,12 +53,15 @@ def param(
     le: float | None = None,
     doc: str = "",
     default_factory: Callable[[], Any] | None = None,
+    ident: Literal["id", "optional_id", "pattern"] | None = None,
 ) -> Any:
     """A dataclass field with numeric limits and a one-line description.
 
-    Limits apply to the value itself, or to every element of a tuple.
+    Limits apply to the value itself, or to every element of a tuple. ``ident="id"`` requires a
+    string to be a safe identifier (:data:`ID_RE`), ``"optional_id"`` an identifier or ``""``,
+    ``"pattern"`` a glob pattern of identifiers.
     """
-    meta = {"gt": gt, "ge": ge, "lt": lt, "le": le, "doc": doc}
+    meta = {"gt": gt, "ge": ge, "lt": lt, "le": le, "doc": doc, "ident": ident}
     if default_factory is not None:
         return dataclasses.field(default_factory=default_factory, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -123,6 +146,10 @@ def _convert(value: Any, tp: Any, key: str, file: str, meta: typing.Mapping[str,
     if tp is str:
         if not isinstance(value, str):
             fail(f"expected a string, got {_type_name(value)} {value!r}")
+        if meta.get("ident") is not None and not (value == "" and meta["ident"] == "optional_id"):
+            why = check_id(value, pattern=meta["ident"] == "pattern")
+            if why is not None:
+                fail(why)
         return value
     if origin is Literal:
         allowed = get_args(tp)
