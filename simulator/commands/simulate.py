@@ -94,6 +94,12 @@ def _run(args: argparse.Namespace) -> int:
                                 dtype="float32" if args.float32 else "float64")
     except ValueError as exc:
         raise CommandError(str(exc)) from None
+    if args.out:
+        from pathlib import Path
+
+        if Path(args.out).is_dir():
+            raise CommandError(f"--out {args.out}: is a folder; name the MCAP file to write")
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)  # as `shm analyze --out` does
     writer = McapWriter(args.out, metadata={"site": scenario.site, "scenario": str(args.scenario)}) \
         if args.out else None
     with _graceful_stop() as stop:
