@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from shm.cli import CommandError, Subparsers
@@ -32,11 +33,26 @@ def load_pipeline(args: argparse.Namespace, *, need_baseline: bool = True):  # t
     bpath = Path(args.baseline) if getattr(args, "baseline", None) else cfg.resolve(cfg.baseline)
     baseline = None
     if need_baseline and bpath is not None:
+        if bpath.is_dir():
+            raise CommandError(f"{bpath}: is a folder, not a baseline file (.npz from `shm baseline`)")
         try:
             baseline = load_baseline(bpath)
         except ValueError as exc:
-            raise CommandError(str(exc)) from None
+            text = str(exc)
+            if "allow_pickle" in text or "not a baseline file" in text:  # numpy's hints name its own API
+                text = f"{bpath}: not a baseline file written by `shm baseline` (unreadable as one)"
+            raise CommandError(text) from None
     return cfg, alarms, baseline
+
+
+def check_input_files(files: list[str]) -> None:
+    """``CommandError`` for an input that is missing or a folder."""
+    for f in files:
+        p = Path(f)
+        if p.is_dir():
+            raise CommandError(f"{f}: is a folder, not an MCAP recording")
+        if not p.is_file():
+            raise CommandError(f"{f}: no such file")
 
 
 def _shorten(text: str, limit: int = 160) -> str:
@@ -90,9 +106,7 @@ def _run(args: argparse.Namespace) -> int:
 
     from pipelines.runners.batch import COLUMNS, run_batch
 
-    for f in args.files:
-        if not Path(f).is_file():
-            raise CommandError(f"{f}: file not found")
+    check_input_files(args.files)
     if args.out and Path(args.out).suffix not in (".parquet", ".csv"):
         raise CommandError(f"{args.out}: --out must end in .parquet or .csv")
     if args.workers < 1:
@@ -107,8 +121,10 @@ def _run(args: argparse.Namespace) -> int:
     from shm.io.errors import CorruptFileError
 
     try:
+        notes: list[str] = []
         file_results, alarm_msgs, rows = run_batch(args.files, cfg, baseline=baseline, alarms=alarms,
-                                                   workers=args.workers, dask_address=args.dask, progress=progress)
+                                                   workers=args.workers, dask_address=args.dask, progress=progress,
+                                                   notes=notes)
     except CorruptFileError as exc:  # not an MCAP file at all (damaged chunks are skipped and counted)
         raise CommandError(str(exc).split(" (use --skip-corrupt")[0]) from None
     finally:
@@ -122,7 +138,9 @@ def _run(args: argparse.Namespace) -> int:
             table.to_csv(args.out, index=False)
     n_pass = sum(fr.passes for fr in file_results)
     n_bad = sum(fr.invalid for fr in file_results)
-    print(f"analyze: {len(args.files)} file(s), {n_pass} pass(es) ({n_bad} invalid), {len(table)} row(s), "
+    for note in notes:
+        print(f"analyze: warning: {note}", file=sys.stderr)
+    print(f"analyze: {len(file_results)} file(s), {n_pass} pass(es) ({n_bad} invalid), {len(table)} row(s), "
           f"{len(alarm_msgs)} alarm transition(s)")
     for fr in file_results:
         for issue in fr.issues:
@@ -141,4 +159,25 @@ def _run(args: argparse.Namespace) -> int:
             print(f"  plot {path}")
     if args.out:
         print(f"  table {args.out}")
+    return _nothing_analysed(file_results, baseline, table)
+
+
+def _nothing_analysed(file_results, baseline, table) -> int:  # type: ignore[no-untyped-def]
+    """1 with a warning when the user asked for an analysis that produced nothing, else 0."""
+    from pipelines.archive import recording_sites
+
+    empty = [fr.file for fr in file_results if fr.passes == 0]
+    for f in empty:
+        sites = recording_sites(f)
+        why = "it has no shm/<site>/... sensor topics" if not sites else \
+            "no train crossed a bridge in it (no axle events with sensor data around them)"
+        print(f"analyze: warning: {f}: no pass found: {why}", file=sys.stderr)
+    if not file_results or len(empty) == len(file_results):
+        return 1
+    if baseline is not None and len(table) and table.metric.isin(["score", "damage_index"]).sum() == 0:
+        reasons = table[table.metric == ""].reason.value_counts()
+        top = reasons.index[0] if len(reasons) else "unknown"
+        print(f"analyze: warning: no method produced an index with this baseline (e.g. {_shorten(top)})",
+              file=sys.stderr)
+        return 1
     return 0

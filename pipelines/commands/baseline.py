@@ -31,9 +31,9 @@ def _run(args: argparse.Namespace) -> int:
 
     if Path(args.out).suffix != ".npz":
         raise CommandError(f"{args.out}: baseline files are .npz")
-    for f in args.files:
-        if not Path(f).is_file():
-            raise CommandError(f"{f}: file not found")
+    from pipelines.commands.analyze import check_input_files
+
+    check_input_files(args.files)
     cfg, _, _ = load_pipeline(args, need_baseline=False)
     far = args.false_alarm_rate if args.false_alarm_rate is not None else cfg.baseline_fit.false_alarm_rate
     if not 0 < far < 0.5:
@@ -71,6 +71,13 @@ def _run(args: argparse.Namespace) -> int:
             skipped[name] += f" (the method failed on {c} valid pass(es))"
     skipped = {**{k: f"no suitable sensors: {v}" for k, v in no_sensors.items() if k not in baseline.methods},
                **skipped}
+    if n == 0:
+        from pipelines.archive import recording_sites
+
+        sites = sorted({x for f in args.files for x in recording_sites(f)})
+        why = (f"the recordings hold data of site(s) {', '.join(sites)} but no train crossing a bridge"
+               if sites else "the recordings have no shm/<site>/... sensor topics")
+        raise CommandError(f"no pass found in {', '.join(args.files)}: {why}")
     if not baseline.methods:
         raise CommandError(f"no method could learn a baseline from {n} pass(es) ({bad} invalid): "
                            + "; ".join(f"{k}: {v}" for k, v in skipped.items()))

@@ -103,7 +103,13 @@ def _run(args: argparse.Namespace) -> int:
                                "missing: run with --fresh to start over, or name the state file with --state")
     emit = _emitter(args)
     metrics = MonitorMetrics(alarms)
-    server = start_metrics_server(metrics, port=args.metrics_port) if args.metrics_port is not None else None
+    server = None
+    if args.metrics_port is not None:
+        try:
+            server = start_metrics_server(metrics, port=args.metrics_port)
+        except OSError as exc:
+            raise CommandError(f"--metrics-port {args.metrics_port}: cannot serve metrics there: "
+                               f"{exc.strerror or exc}") from None
     recorder = None
     if rec is not None:
         if rec.exists() and state_path is not None and state_path.exists():

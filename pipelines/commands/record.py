@@ -35,6 +35,8 @@ def register(sub: Subparsers) -> None:
     p.add_argument("--flush-s", type=float, default=1.0, help="flush chunks to disk this often (default 1 s)")
     p.add_argument("--chunk-size-kb", type=int, default=1024, help="uncompressed chunk size (default 1024 KiB)")
     p.add_argument("--stats-json", help="write subscriber statistics to this JSON file at the end")
+    p.add_argument("--progress-s", type=float, default=10.0,
+                   help="print messages and MB recorded so far this often, s (default 10; 0: never)")
     add_zenoh_args(p)
     p.set_defaults(func=_run)
 
@@ -54,8 +56,12 @@ def _run(args: argparse.Namespace) -> int:
     from shm.io.topics import parse_topic
 
     out = Path(args.out)
+    if out.is_dir():
+        raise CommandError(f"--out {out}: is a folder; name the MCAP file to write, e.g. {out / 'recording.mcap'}")
     if not out.parent.exists():
-        raise CommandError(f"{out}: folder {out.parent} does not exist")
+        raise CommandError(f"--out {out}: folder {out.parent} does not exist")
+    if args.progress_s < 0:
+        raise CommandError(f"--progress-s={args.progress_s} must be >= 0")
     for name in ("rotate_size_mb", "rotate_duration_s", "duration_s", "flush_s"):
         v = getattr(args, name)
         if v is not None and not v > 0:
@@ -78,20 +84,29 @@ def _run(args: argparse.Namespace) -> int:
         node.declare_token(args.site, "record")
         sub = Subscriber(node, args.key)
         writer = new_writer()
-        t_start = t_file = t_flush = time.monotonic()
+        t_start = t_file = t_flush = t_progress = time.monotonic()
+        n_msgs = 0
+        done_bytes = 0  # bytes of the files already closed (rotation)
         print(f"shm record: ready, recording {args.key} to {writer.path}", file=sys.stderr, flush=True)
         try:
             while not stop.is_set():
                 for m in sub.drain(timeout_s=0.05):
+                    n_msgs += 1
                     writer.add(m.topic, m.schema, m.data, log_time_ns=m.receive_ns, sequence=m.seq)
                     info = parse_topic(m.topic)
                     if info is not None and info.kind in ("bridge_info", "train_info"):
                         latched[m.topic] = (m.schema, m.data, m.receive_ns)
                 now = time.monotonic()
+                if args.progress_s and now - t_progress >= args.progress_s:
+                    t_progress = now
+                    mb = (done_bytes + writer.bytes_written) / 1e6
+                    print(f"shm record: {n_msgs} message(s), {mb:.1f} MB so far, {now - t_start:.0f} s -> "
+                          f"{writer.path}", file=sys.stderr, flush=True)
                 if args.duration_s and now - t_start >= args.duration_s:
                     break
                 if (args.rotate_size_mb and writer.bytes_written >= args.rotate_size_mb * 1e6) or \
                         (args.rotate_duration_s and now - t_file >= args.rotate_duration_s):
+                    done_bytes += writer.bytes_written
                     writer.close()
                     writer = new_writer()
                     t_file = now
@@ -109,6 +124,13 @@ def _run(args: argparse.Namespace) -> int:
                        "quality": {t: vars(q) for t, q in st.quality.items()}}
             if args.stats_json:
                 Path(args.stats_json).write_text(json.dumps(summary, indent=2))
-            print(f"shm record: {st.accepted} messages in {len(files)} file(s); malformed {sum(st.malformed.values())}"
-                  f"; {json.dumps(summary)}", file=sys.stderr, flush=True)
+            size_mb = sum(Path(f).stat().st_size for f in files if Path(f).exists()) / 1e6
+            print(f"shm record: {st.accepted} message(s), {size_mb:.1f} MB in {len(files)} file(s) in "
+                  f"{time.monotonic() - t_start:.0f} s: {', '.join(str(f) for f in files)}", file=sys.stderr)
+            print(f"shm record: {st.received} received, {sum(st.malformed.values())} malformed, "
+                  f"{sum(st.unknown_topics.values())} "
+                  f"on unknown topics, {st.dropped} dropped (queue full)", file=sys.stderr, flush=True)
+            if not st.accepted:
+                print(f"shm record: warning: nothing was recorded: no message on {args.key} reached this recorder",
+                      file=sys.stderr, flush=True)
     return 0

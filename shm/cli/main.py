@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 import sys
 from collections.abc import Sequence
 from importlib.metadata import entry_points
@@ -17,7 +18,7 @@ from shm import __version__
 from shm.cli.common import EXIT_RUNTIME, EXIT_USAGE, CommandError
 from shm.config import ConfigError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "user_message"]
 
 # The order users see in `shm --help`.
 COMMAND_ORDER = ("demo", "simulate", "sweep", "record", "replay", "monitor", "analyze", "baseline",
@@ -47,6 +48,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _subparser(parser: argparse.ArgumentParser, *names: str | None) -> argparse.ArgumentParser:
+    """The innermost parser of ``shm NAME [ACTION]`` (e.g. ``shm dashboards export``)."""
+    out = parser
+    for name in names:
+        actions = [a for a in out._actions if isinstance(a, argparse._SubParsersAction)]
+        if not name or not actions or name not in actions[0].choices:
+            break
+        out = actions[0].choices[name]
+    return out
+
+
 def _broken(name: str, exc: Exception):  # type: ignore[no-untyped-def]
     def run(_: argparse.Namespace) -> int:
         raise CommandError(f"'shm {name}' cannot load: {exc}")
@@ -57,7 +69,10 @@ def _broken(name: str, exc: Exception):  # type: ignore[no-untyped-def]
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``shm`` command line; returns the process exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # name the subcommand's usage, not the top level's, for a flag the subcommand lacks
+        sub = _subparser(parser, getattr(args, "command", None), getattr(args, "action", None))
+        sub.error(f"unrecognized arguments: {' '.join(extra)}")
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     if not getattr(args, "func", None):
@@ -66,15 +81,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (ConfigError, CommandError) as exc:
-        print(f"shm {args.command}: error: {exc}", file=sys.stderr)
+        print(f"shm {args.command}: error: {user_message(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"shm {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        logging.getLogger("shm").debug("runtime failure", exc_info=True)
+        what = f"{exc.filename}: " if exc.filename else ""
+        print(f"shm {args.command}: failed: {what}{user_message(exc.strerror or str(exc))}", file=sys.stderr)
+        return EXIT_RUNTIME
     except Exception as exc:
         logging.getLogger("shm").debug("runtime failure", exc_info=True)
-        print(f"shm {args.command}: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        name = "Zenoh" if type(exc).__name__ == "ZError" else type(exc).__name__
+        print(f"shm {args.command}: failed: {name}: {user_message(str(exc))}", file=sys.stderr)
         return EXIT_RUNTIME
+
+
+# Zenoh's errors end in the Rust source location that raised them ("... at /root/.cargo/.../tcp.rs:61."):
+# true, but nothing a user can act on, and it hides the sentence that matters.
+_RUST_LOCATION = re.compile(r"\s*at \S+\.rs:\d+\.?")
+
+
+def user_message(text: str) -> str:
+    """``text`` without library internals (Rust source locations, the brackets around nested errors)."""
+    out = _RUST_LOCATION.sub("", text)
+    out = re.sub(r"\[([^\[\]]*)\]", r"\1", out)
+    return re.sub(r"\s+", " ", out).strip()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -89,7 +89,8 @@ def test_replay_of_a_truncated_file_sends_the_prefix_and_a_corrupt_one_is_refuse
     stats = tmp_path / "s.json"
     p = Proc([*shm_command(), "replay", str(cut), "--rate", "max", "--listen", tcp(free_port()),
            "--stats-json", str(stats)], tmp_path, "cut")
-    assert p.wait(30) == 0, p.stderr
+    assert p.wait(30) == 1, p.stderr  # nobody subscribed: the prefix was read, but no one received it
+    assert "no subscriber received" in p.stderr
     sent = json.loads(stats.read_text())["messages"]
     assert 0 < sent == sum(1 for _ in McapReader(cut).messages())
     with open(src, "rb") as f:
@@ -103,4 +104,4 @@ def test_replay_of_a_truncated_file_sends_the_prefix_and_a_corrupt_one_is_refuse
     assert f"offset {chunk.chunk_start_offset}" in p.stderr and len(p.stderr.strip().splitlines()) == 1
     p = Proc([*shm_command(), "replay", str(tmp_path / "bad.mcap"), "--rate", "max", "--skip-corrupt",
            "--listen", tcp(free_port())], tmp_path, "skip")
-    assert p.wait(30) == 0, p.stderr
+    assert p.wait(30) == 1 and "no subscriber received" in p.stderr, p.stderr
