@@ -18,6 +18,8 @@ def register(sub: Subparsers) -> None:
     e = dsub.add_parser("export", help="write grafana-dashboard.json, prometheus-rules.yml, foxglove-layout.json")
     e.add_argument("--alarms", default="configs/alarms/default.toml", help="alarm configuration (TOML)")
     e.add_argument("--out", required=True, help="output folder")
+    e.add_argument("--config", help="pipeline whose methods and metrics the rules must name "
+                   "(default: configs/pipelines/default.toml)")
     e.add_argument("--recording", metavar="FILE.mcap",
                    help="take the Foxglove layout's sensor topics from this recording's BridgeInfo / TrainInfo")
     e.set_defaults(func=_export)
@@ -28,11 +30,22 @@ def _export(args: argparse.Namespace) -> int:
     from pipelines.dashboards.export import export_dashboards
     from shm.alarms import load_alarm_config
 
+    from pipelines.config import load_pipeline_config
+    from pipelines.demo import default_pipeline_path
+    from pipelines.rulecheck import check_rules
+
     cfg = load_alarm_config(args.alarms)
+    check_rules(cfg, load_pipeline_config(args.config or default_pipeline_path()), file=args.alarms)
     bridge = train = None
     if args.recording:
         bridge, train = asset_info(args.recording)
-    for path in export_dashboards(cfg, Path(args.out), bridge=bridge, train=train):
+    try:
+        paths = export_dashboards(cfg, Path(args.out), bridge=bridge, train=train)
+    except ValueError as exc:  # a name unsafe in PromQL, or promtool rejecting the exported rules
+        from shm.cli import CommandError
+
+        raise CommandError(str(exc)) from None
+    for path in paths:
         print(path)
     return 0
 
