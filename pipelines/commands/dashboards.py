@@ -27,12 +27,11 @@ def register(sub: Subparsers) -> None:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from pipelines.dashboards.export import export_dashboards
-    from shm.alarms import load_alarm_config
-
     from pipelines.config import load_pipeline_config
+    from pipelines.dashboards.export import export_dashboards
     from pipelines.demo import default_pipeline_path
     from pipelines.rulecheck import check_rules
+    from shm.alarms import load_alarm_config
 
     cfg = load_alarm_config(args.alarms)
     check_rules(cfg, load_pipeline_config(args.config or default_pipeline_path()), file=args.alarms)
