@@ -19,15 +19,23 @@ from pathlib import Path
 from typing import Any
 
 from shm.alarms import AlarmConfig, AlarmRule
+from shm.config.binding import check_id
 
-__all__ = ["export_dashboards", "glob_to_promql_regex", "grafana_dashboard", "prometheus_rules",
-           "prometheus_rules_yaml"]
+__all__ = ["check_rules_file", "export_dashboards", "glob_to_promql_regex", "grafana_dashboard",
+           "prometheus_rules", "prometheus_rules_yaml", "promql_string"]
 
 _SEVERITY = {"warning": "warning", "alarm": "critical"}
 
 
+_RE2_META = set("\\.+*?()|[]{}^$")
+
+
 def glob_to_promql_regex(pattern: str) -> str:
-    """A shell-style bridge pattern (``*``, ``?``) as an RE2 regex for a PromQL ``=~`` matcher."""
+    """A shell-style bridge pattern (``*``, ``?``) as an RE2 regex for a PromQL ``=~`` matcher.
+
+    Only RE2's metacharacters are escaped (Python's :func:`re.escape` also escapes ``-``, which
+    is no escape sequence in a PromQL string). Quote the result with :func:`promql_string`.
+    """
     out = []
     for ch in pattern:
         if ch == "*":
@@ -35,8 +43,26 @@ def glob_to_promql_regex(pattern: str) -> str:
         elif ch == "?":
             out.append(".")
         else:
-            out.append(re.escape(ch))
+            out.append("\\" + ch if ch in _RE2_META else ch)
     return "".join(out)
+
+
+def promql_string(value: str) -> str:
+    """``value`` as a double-quoted PromQL string literal (backslashes, quotes, control and
+    non-ASCII characters escaped as Go's ``strconv`` reads them)."""
+    return json.dumps(value, ensure_ascii=True)
+
+
+def _check_names(config: AlarmConfig) -> None:
+    """Raise ``ValueError`` unless every name that reaches PromQL or YAML is a safe identifier (a config
+    bound from TOML already is; one built in code may not be)."""
+    problems = [check_id(config.site)] if config.site else []
+    for rule in config.all_rules():
+        problems += [check_id(rule.name), check_id(rule.method), check_id(rule.metric),
+                     check_id(rule.bridge_id, pattern=True)]
+    bad = [p for p in problems if p is not None]
+    if bad:
+        raise ValueError(f"cannot export alarm rules: {bad[0]}")
 
 
 def _camel(name: str) -> str:
@@ -44,9 +70,9 @@ def _camel(name: str) -> str:
 
 
 def _selector(rule: AlarmRule) -> str:
-    parts = [f'rule="{rule.name}"']
+    parts = [f"rule={promql_string(rule.name)}"]
     if rule.bridge_id != "*":
-        parts.append(f'bridge_id=~"{glob_to_promql_regex(rule.bridge_id)}"')
+        parts.append(f"bridge_id=~{promql_string(glob_to_promql_regex(rule.bridge_id))}")
     return "shm_alarm_level{" + ", ".join(parts) + "}"
 
 
@@ -57,7 +83,15 @@ def _watched(rule: AlarmRule) -> str:
 
 
 def prometheus_rules(config: AlarmConfig) -> dict[str, Any]:
-    """Prometheus rule groups: one warning and one critical alert per alarm rule, plus monitor health."""
+    """Prometheus rule groups: one warning and one critical alert per alarm rule, plus monitor health.
+
+    Raises
+    ------
+    ValueError
+        A site, rule, method or metric name that is not a safe identifier, or a bridge pattern
+        that is not a glob of them.
+    """
+    _check_names(config)
     alarm_rules: list[dict[str, Any]] = []
     for rule in config.all_rules():
         sel = _selector(rule)
@@ -171,9 +205,9 @@ def grafana_dashboard(config: AlarmConfig, *, title: str | None = None) -> dict[
           options={"colorMode": "background", "reduceOptions": {"calcs": ["lastNotNull"]}})
     y = 4
     for i, rule in enumerate(config.all_rules()):
-        sel = f'method="{rule.method}", metric="{rule.metric}"'
+        sel = f"method={promql_string(rule.method)}, metric={promql_string(rule.metric)}"
         if rule.bridge_id != "*":
-            sel += f', bridge_id=~"{glob_to_promql_regex(rule.bridge_id)}"'
+            sel += f", bridge_id=~{promql_string(glob_to_promql_regex(rule.bridge_id))}"
         panel("timeseries", f"{rule.method} / {rule.metric} ({rule.name})",
               [target(f"shm_index_value{{{sel}}}", "{{bridge_id}}")], (i % 2) * 12, y + (i // 2) * 8, 12, 8,
               description=rule.description,
@@ -235,4 +269,25 @@ def export_dashboards(config: AlarmConfig, out_dir: Path, *, bridge: Any = None,
         p = out_dir / name
         p.write_text(text, encoding="utf-8")
         paths.append(p)
+    check_rules_file(out_dir / "prometheus-rules.yml")
     return paths
+
+
+def check_rules_file(path: Path) -> bool:
+    """Run ``promtool check rules`` on ``path`` when promtool is installed (``False`` when it is not).
+
+    Raises
+    ------
+    ValueError
+        promtool rejects the file (the exporter produced something Prometheus would not load).
+    """
+    import shutil
+    import subprocess
+
+    exe = shutil.which("promtool")
+    if exe is None:
+        return False
+    proc = subprocess.run([exe, "check", "rules", str(path)], capture_output=True, text=True, timeout=60)
+    if proc.returncode != 0:
+        raise ValueError(f"{path}: promtool check rules failed: {(proc.stderr or proc.stdout).strip()[:500]}")
+    return True
