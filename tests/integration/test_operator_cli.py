@@ -1,0 +1,197 @@
+"""Operator-grade behaviour of the command line, each finding reproduced through the CLI.
+
+Oracles: the recordings' construction (a known site, healthy passes, then damaged ones, all from
+t = 0 so that two files overlap in time); the batch runner on one file as the reference for the
+same file handed over twice; exit codes 0 / 1 / 2 as documented in README.md; and message texts
+naming the user's file, flag, rule, site or port.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import socket
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from pipelines.baseline import fit_baseline, load_baseline, save_baseline
+from pipelines.config import load_pipeline_config
+from pipelines.demo import DemoRecordings, default_pipeline_path, make_recordings
+from pipelines.runners.batch import file_features, run_batch
+from pipelines.transport.testing import Proc, free_port, shm_command, tcp
+from shm.alarms import load_alarm_config
+from shm.io.mcap_write import McapWriter
+
+pytestmark = pytest.mark.integration
+
+SITE = "yard"  # not the old default "demo": the default pipeline must take the site from the data
+ALARMS = Path(__file__).resolve().parents[2] / "configs" / "alarms" / "default.toml"
+
+
+@pytest.fixture(scope="module")
+def recs(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path]:
+    d = tmp_path_factory.mktemp("op")
+    r = make_recordings(d, site=SITE, baseline_passes=6, healthy_passes=1, damaged_passes=3)
+    cfg = load_pipeline_config(default_pipeline_path())
+    feats, tally = file_features(str(r.baseline), cfg)
+    bl, _ = fit_baseline(cfg.methods, feats, false_alarm_rate=0.01, min_passes=5, sensors=tally.sensors)
+    save_baseline(d / "baseline.npz", bl)
+    return r, d / "baseline.npz"
+
+
+def shm(*args: str, cwd: Path | None = None, timeout: float = 60) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*shm_command(), *args], capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+# -- 1 and 4: reruns are safe; the monitor speaks ----------------------------------------------------------
+def _monitor_session(recs: DemoRecordings, baseline: Path, tmp: Path, name: str, *extra: str) -> Proc:
+    port = free_port()
+    mon = Proc([*shm_command(), "monitor", "--baseline", str(baseline), "--listen", tcp(port), "--idle-s", "0.3",
+                "--record", str(tmp / "mon.mcap"), "--exit-after-idle-s", "2", *extra], tmp, name)
+    mon.wait_for("monitor: ready", timeout_s=60)
+    rep = Proc([*shm_command(), "replay", str(recs.day), "--rate", "max", "--connect", tcp(port),
+                "--wait-subscribers-s", "10"], tmp, f"{name}-replay")
+    assert rep.wait(60) == 0, rep.stderr
+    return mon
+
+
+def test_monitor_rerun_resumes_announces_refuses_and_starts_fresh(recs: tuple[DemoRecordings, Path],
+                                                                  tmp_path: Path) -> None:
+    r, baseline = recs
+    # first session: a line per pass (bridge, train, speed, each method's score) and per alarm transition
+    mon = _monitor_session(r, baseline, tmp_path, "m1")
+    assert mon.wait(60) == 0, mon.stderr
+    err = mon.stderr
+    lines = [ln for ln in err.splitlines() if ln.startswith("monitor: pass ")]
+    assert len(lines) == r.n_day_passes, err
+    assert all("bridge B1" in ln and " m/s" in ln and ("score cwt " in ln or "INVALID" in ln) for ln in lines), err
+    assert f"site {SITE}" in err and "monitor: ALARM raised" in err, err
+    # second session on the same recording: the state is resumed and said so; every pass was already done
+    mon = _monitor_session(r, baseline, tmp_path, "m2")
+    assert mon.wait(60) == 1, mon.stderr
+    err = mon.stderr
+    assert f"resuming state from {tmp_path / 'mon.mcap.state.json'}: {r.n_day_passes} pass(es), last pass B1/" in err
+    assert "already been processed" in err and "--fresh" in err, err
+    # --fresh starts over; --quiet keeps only the alarm lines; --log-format json gives one object per line
+    mon = _monitor_session(r, baseline, tmp_path, "m3", "--fresh", "--quiet", "--log-format", "json")
+    assert mon.wait(60) == 0, mon.stderr
+    events = [json.loads(ln) for ln in mon.stderr.splitlines() if ln.startswith("{")]
+    assert {e["event"] for e in events} == {"site", "alarm"}, mon.stderr
+    assert any(e["event"] == "alarm" and e["state"] == "raised" for e in events)
+    # a state file whose session's recording is gone is refused, with the reason and the way out
+    (tmp_path / "mon.mcap").unlink()
+    res = shm("monitor", "--baseline", str(baseline), "--record", str(tmp_path / "mon.mcap"))
+    assert res.returncode == 2 and "--fresh" in res.stderr and "is missing" in res.stderr, res.stderr
+
+
+# -- 2: archives are analysed by their own time -------------------------------------------------------------
+def test_analyze_drops_duplicates_and_reports_files_overlapping_in_time(recs: tuple[DemoRecordings, Path],
+                                                                        tmp_path: Path) -> None:
+    r, baseline = recs
+    copy = tmp_path / "copy.mcap"
+    shutil.copy(r.day, copy)
+    res = shm("analyze", str(r.day), str(r.day), str(copy), str(r.baseline), "--baseline", str(baseline),
+              "--no-progress", "--out", str(tmp_path / "t.csv"))
+    assert res.returncode == 0, res.stderr
+    assert f"{r.day}: given more than once" in res.stderr
+    assert f"{copy}: same content as {r.day}: dropped" in res.stderr
+    assert f"{r.day} and {r.baseline} overlap in time on bridge B1" in res.stderr
+    # the day's alarms are those of the day alone: neither doubled nor diluted by the other file's passes
+    cfg = load_pipeline_config(default_pipeline_path())
+    _, ref_alarms, _ = run_batch([str(r.day)], cfg, baseline=load_baseline(baseline),
+                                 alarms=load_alarm_config(ALARMS))
+    assert ref_alarms and f"{len(ref_alarms)} alarm transition(s)" in res.stdout, res.stdout
+    assert "analyze: 2 file(s)" in res.stdout
+
+
+# -- 5: the site comes from the data ------------------------------------------------------------------------
+def test_baseline_takes_the_site_from_the_data_or_names_both_sites(recs: tuple[DemoRecordings, Path],
+                                                                   tmp_path: Path) -> None:
+    r, _ = recs
+    res = shm("baseline", str(r.baseline), "--out", str(tmp_path / "b.npz"))
+    assert res.returncode == 0 and "6 pass(es)" in res.stdout, res.stdout + res.stderr
+    cfg = tmp_path / "demo-site.toml"
+    cfg.write_text(default_pipeline_path().read_text().replace('site = ""', 'site = "demo"', 1)
+                   .replace('"../alarms/default.toml"', json.dumps(str(ALARMS))))
+    res = shm("baseline", str(r.baseline), "--config", str(cfg), "--out", str(tmp_path / "c.npz"))
+    assert res.returncode == 2 and "'demo'" in res.stderr and f"'{SITE}'" in res.stderr, res.stderr
+
+
+# -- 3: alarm rules are checked against the pipeline at load -------------------------------------------------
+@pytest.mark.parametrize(("field", "bad", "allowed"), [("method", "cwtt", "methods: cwt, if"),
+                                                       ("metric", "scor", "metrics: damage_index")])
+def test_alarm_rules_naming_nothing_the_pipeline_produces_are_refused(recs: tuple[DemoRecordings, Path],
+                                                                      tmp_path: Path, field: str, bad: str,
+                                                                      allowed: str) -> None:
+    r, baseline = recs
+    text = ALARMS.read_text().replace(f'{field} = "{"cwt" if field == "method" else "score"}"', f'{field} = "{bad}"', 1)
+    alarms = tmp_path / "alarms.toml"
+    alarms.write_text(text)
+    cfg = tmp_path / "p.toml"
+    cfg.write_text(default_pipeline_path().read_text().replace('"../alarms/default.toml"', json.dumps(str(alarms))))
+    runs = [("analyze", str(r.day), "--config", str(cfg), "--baseline", str(baseline)),
+            ("dashboards", "export", "--alarms", str(alarms), "--out", str(tmp_path / "d"))]
+    if field == "metric":
+        runs.append(("monitor", "--config", str(cfg), "--baseline", str(baseline)))
+    for args in runs:
+        res = shm(*args)
+        assert res.returncode == 2, (args, res.stderr)
+        assert len(res.stderr.strip().splitlines()) == 1 and "cwt_damage" in res.stderr and allowed in res.stderr, \
+            res.stderr
+
+
+# -- 8 and 7: no silent success; progress and summaries ---------------------------------------------------
+def test_replay_to_nobody_topics_matching_nothing_and_files_without_topics_fail(
+        recs: tuple[DemoRecordings, Path], tmp_path: Path) -> None:
+    r, _ = recs
+    res = shm("replay", str(r.day), "--connect", "tcp/127.0.0.1:1", "--rate", "20", "--progress-s", "0.2")
+    assert res.returncode == 1, res.stderr
+    assert "no subscriber received any of the" in res.stderr and "tcp/127.0.0.1:1" in res.stderr
+    assert "% of the file" in res.stderr and "message(s) of monitoring-day.mcap sent in" in res.stderr
+    res = shm("replay", str(r.day), "--topics", "no_such_sensor")
+    assert res.returncode == 2 and "matches no topic" in res.stderr and "deck_acc" in res.stderr, res.stderr
+    other = tmp_path / "other.mcap"
+    from shm.io.schemas import SCHEMAS
+
+    w = McapWriter(other)
+    w.add("/tf", next(iter(SCHEMAS.values())), b"", log_time_ns=1)
+    w.close()
+    res = shm("analyze", str(other), "--no-progress")
+    assert res.returncode == 1 and "no shm/<site>/... sensor topics" in res.stderr, res.stdout + res.stderr
+
+
+def test_record_prints_progress_and_a_readable_summary(tmp_path: Path) -> None:
+    res = shm("record", "--out", str(tmp_path / "r.mcap"), "--listen", tcp(free_port()), "--duration-s", "1.5",
+              "--progress-s", "0.3")
+    assert res.returncode == 0, res.stderr
+    assert "MB so far" in res.stderr and "nothing was recorded" in res.stderr
+    assert "{" not in res.stderr, res.stderr  # no JSON dump: --stats-json writes that
+
+
+# -- 9: errors name the user's thing -------------------------------------------------------------------------
+def test_errors_name_the_users_thing_without_library_internals(recs: tuple[DemoRecordings, Path],
+                                                               tmp_path: Path) -> None:
+    r, _ = recs
+    fake = tmp_path / "fake.npz"
+    fake.write_text("not a baseline")
+    res = shm("analyze", str(r.day), "--baseline", str(fake))
+    assert res.returncode == 2 and str(fake) in res.stderr and "pickle" not in res.stderr, res.stderr
+    res = shm("replay", str(r.day), "--listen", "tcp/1.2.3.4:7447")  # an address this host does not have
+    assert res.returncode == 1 and "tcp/1.2.3.4:7447" in res.stderr and ".rs:" not in res.stderr, res.stderr
+    with socket.socket() as s:
+        s.bind(("0.0.0.0", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        res = shm("monitor", "--metrics-port", str(port), "--exit-after-idle-s", "1")
+    assert res.returncode == 2 and f"--metrics-port {port}" in res.stderr and "Errno" not in res.stderr, res.stderr
+    res = shm("demo", "--rate", "0", "--out", str(tmp_path / "d"), timeout=20)
+    assert res.returncode == 2 and "--rate=0" in res.stderr and "Traceback" not in res.stderr, res.stderr
+    res = shm("replay", str(tmp_path))
+    assert res.returncode == 2 and "is a folder" in res.stderr, res.stderr
+    res = shm("analyze", str(r.day), "--no-such-flag")
+    assert res.returncode == 2 and res.stderr.startswith("usage: shm analyze"), res.stderr
+    res = shm("simulate", "configs/scenarios/two_axle_pair_iso_a.toml", "--passes", "1", "--no-progress",
+              "--out", str(tmp_path / "new" / "folder" / "p.mcap"), cwd=Path(__file__).resolve().parents[2])
+    assert res.returncode == 0 and (tmp_path / "new" / "folder" / "p.mcap").is_file(), res.stderr
