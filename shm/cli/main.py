@@ -105,9 +105,11 @@ _RUST_LOCATION = re.compile(r"\s*at \S+\.rs:\d+\.?")
 
 def user_message(text: str) -> str:
     """``text`` without library internals (Rust source locations, the brackets around nested errors)."""
-    out = _RUST_LOCATION.sub("", text)
-    out = re.sub(r"\[([^\[\]]*)\]", r"\1", out)
-    return re.sub(r"\s+", " ", out).strip()
+    out, n = _RUST_LOCATION.subn("", text)
+    if n:  # Zenoh nests its errors in brackets: "... bound to X: [X: reason at ....rs:61.] at ....rs:338."
+        out = re.sub(r": \[([^\[\]]*)\]", r": \1", out)
+        out = re.sub(r"\s+", " ", out).strip()
+    return out
 
 
 if __name__ == "__main__":  # pragma: no cover

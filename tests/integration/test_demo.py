@@ -35,3 +35,8 @@ def test_demo_raises_alarms_after_the_damage_only(shm_exe: list[str], tmp_path: 
         assert (out / "plots" / png).read_bytes()[:4] == b"\x89PNG"
     assert (out / "dashboards" / "prometheus-rules.yml").exists()
     assert "shm_passes_processed_total" in (out / "metrics.txt").read_text()
+    # `make demo` twice in one clone: the second run in the same folder starts a new session (small counts)
+    again = subprocess.run([*shm_exe, "demo", "--out", str(out), "--passes", "5", "1", "2"], capture_output=True,
+                           text=True, timeout=120)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "each demo run starts clean" in again.stdout and "passes monitored live: 3 " in again.stdout
