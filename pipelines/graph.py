@@ -102,6 +102,10 @@ def build_graph(config: PipelineConfig, *, baseline: Baseline | None = None,
     """The monitoring graph of a pipeline configuration (see :func:`pipelines.config.load_pipeline_config`).
 
     segmentation → one stage per ``[[methods]]`` → baseline scoring → alarm policy.
+
+    With ``site = ""`` the segmentation takes every site's data and the outputs go to topics of the
+    site ``"any"``; the runners build the graph for the site of the data instead (the batch runner
+    per file, the live monitor once the first message has arrived).
     """
     from pipelines.selection import required_sensors
     from pipelines.stages.alarm import AlarmStage
@@ -126,7 +130,8 @@ def build_graph(config: PipelineConfig, *, baseline: Baseline | None = None,
     stages: list[Stage[Any]] = [SegmentationStage(config.segmentation, site=config.site, required_sensors=required,
                                                  overrides=config.bridges)]
     stages += [MethodStage(m) for m in config.methods]
-    stages.append(ScoringStage(baseline, adapters={m.name: m.adapter for m in config.methods}, site=config.site))
+    out_site = config.site or "any"
+    stages.append(ScoringStage(baseline, adapters={m.name: m.adapter for m in config.methods}, site=out_site))
     if alarms is not None:
-        stages.append(AlarmStage(alarms, site=config.site))
+        stages.append(AlarmStage(alarms, site=out_site))
     return Graph(stages)
