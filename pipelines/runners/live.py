@@ -183,11 +183,11 @@ class LiveMonitor:
         """``get shm/<site>/ack/<bridge_id>/<rule>``: an operator acknowledges an alarm (Zenoh's thread)."""
         parts = str(query.key_expr).split("/")
         try:
-            if len(parts) != 5 or (self.site and parts[1] != self.site):
-                query.reply_err(f"expected shm/{self.site}/ack/<bridge_id>/<rule>, got {query.key_expr}")
+            if len(parts) != 5 or not self.site or parts[1] not in (self.site, "*"):
+                query.reply_err(f"expected shm/{self.site or '<site>'}/ack/<bridge_id>/<rule>, got {query.key_expr}")
                 return
             self._acks.append((parts[3], parts[4]))
-            query.reply(str(query.key_expr), b"queued")
+            query.reply(f"shm/{self.site}/ack/{parts[3]}/{parts[4]}", b"queued")  # a concrete key, even for shm/*/...
         except Exception:
             log.debug("ack reply failed", exc_info=True)
 
