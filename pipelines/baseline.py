@@ -163,7 +163,10 @@ def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_ala
             zone_stats.append(list(details["zone_statistics"]))
         return float(indices["damage_index"])
 
-    loo = dmb.leave_one_out(feats, fit=lambda fs: learn(list(fs), cfg), score=loo_index)
+    def refit(fs: Sequence[Any]) -> Any:
+        return learn(list(fs), cfg, prior=ref) if ad.reuses_reference else learn(list(fs), cfg)
+
+    loo = dmb.leave_one_out(feats, fit=refit, score=loo_index)
     speed = np.array([float(getattr(f, "speed_mps", math.nan)) for f in feats])
     ok = np.isfinite(loo)
     if np.count_nonzero(ok) < min_passes:

@@ -19,7 +19,8 @@ method     automatic choice
 ``tsm``    the same degree of freedom (axle or sprung-mass body acceleration) on the first two
            consecutive instrumented vehicles of the same model and parameters
 ``peaks``  every bridge acceleration sensor and every vehicle body acceleration
-``twin``   the body accelerometer of each instrumented vehicle that carries one (up to four)
+``twin``   the body accelerometer of each instrumented vehicle that carries one (up to four), then the
+           first axle accelerometer of each of those vehicles (for the rail profile), if any
 =========  ==================================================================================
 
 Explicit names (``sensors = ["a", "b"]``) override the choice; names missing from the asset info
@@ -173,14 +174,18 @@ def _twin(cfg: MethodConfig, bridge: BridgeInfo, train: TrainInfo | None) -> Sel
     if train is None:
         return Selection(skipped="no TrainInfo: the twin method needs vehicle body accelerometers")
     per_vehicle = _vehicle_sensors(train)
-    picks = []
-    for index in sorted(per_vehicle):
+    picks, axles = [], []
+    for index in sorted(per_vehicle)[:MAX_TWIN_VEHICLES]:
         bodies = sorted((s for s in per_vehicle[index] if s.dof == "body"), key=lambda s: s.name)
         if bodies:
             picks.append(bodies[0].name)
+            axle = sorted((s for s in per_vehicle[index] if _axle_no(s.dof) is not None),
+                          key=lambda s: (_axle_no(s.dof), s.name))
+            if axle:
+                axles.append(axle[0].name)
     if not picks:
         return Selection(skipped=f"train {train.train_id!r} has no vehicle body accelerometer")
-    return Selection(tuple(picks[:MAX_TWIN_VEHICLES]))
+    return Selection(tuple(picks + axles))
 
 
 def _span_mid(bridge: BridgeInfo) -> list[tuple[float, float, float]]:

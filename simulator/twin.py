@@ -20,7 +20,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tempfile
+import warnings
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,13 +43,15 @@ from simulator.scenario import (
     VehicleConfig,
 )
 
-__all__ = ["NUISANCE", "twin_scenario", "template_bank", "zone_bank"]
+__all__ = ["CALIBRATION_BOUNDS", "NUISANCE", "calibrate_stiffness", "template_bank", "twin_scenario", "zone_bank"]
 
 NUISANCE = ("speed", "load", "stiffness")
 """Nuisance directions of :func:`template_bank`, in order."""
 TWIN_MODES = 12
 """Bridge modes of the twin (modal superposition): the body response to a local stiffness loss lives in the
 first few modes, and the modal kernel is several times faster than the full FE one."""
+CALIBRATION_BOUNDS = (0.8, 1.25)
+"""Range of the calibrated factor on the published bending stiffness."""
 REL_STEP = 0.01
 """Relative finite-difference step of the nuisance directions (1 %: inside the linear range of each)."""
 _VEHICLE_KEYS = frozenset(f.name for f in dataclasses.fields(VehicleConfig)) - {"model", "x0_m", "instrumented"}
@@ -124,10 +129,47 @@ def _with(sc: Scenario, *, damage: tuple[DamageZone, ...] = (), speed_factor: fl
     return dataclasses.replace(sc, bridge=b, motion=m, vehicles=v)
 
 
+def _with_track(sc: Scenario, path: str) -> Scenario:
+    return dataclasses.replace(sc, track=dataclasses.replace(sc.track, profile="file", file=path))
+
+
+def calibrate_stiffness(sc: Scenario, target: NDArray[np.float64], features: Callable[[Bundle], NDArray[np.float64]],
+                        *, bounds: tuple[float, float] = CALIBRATION_BOUNDS, iterations: int = 14) -> float:
+    """The factor on the published E (bending stiffness) that brings the twin's noise-free features closest
+    (least squares) to ``target`` (the healthy passes' mean features): golden-section search in ``bounds``.
+
+    The response of a vehicle on a bridge, the irregularity's included, depends strongly on the bridge's
+    frequencies, so a published stiffness a few per cent off (or the bridge at another temperature) turns
+    the twin's damage templates away from the real ones; the healthy baseline fixes it.
+    """
+    from simulator.run import simulate_pass
+
+    def cost(f: float) -> float:
+        return float(np.sum((features(simulate_pass(_with(sc, stiffness_factor=f))) - target) ** 2))
+
+    g = (math.sqrt(5) - 1) / 2
+    a, b = bounds
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = cost(c), cost(d)
+    for _ in range(iterations):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = cost(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = cost(d)
+    return 0.5 * (a + b)
+
+
 def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], *, speeds_mps: Sequence[float],
                   features: Callable[[Bundle], NDArray[np.float64]], severity: float = 0.2,
                   zones: NDArray[np.float64] | None = None, zones_per_span: int = 12,
-                  overlap: bool = True) -> TemplateBank:
+                  overlap: bool = True, track_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                  axle_sensors: Sequence[str] = (), profile_wavelength_max_m: float = 40.0,
+                  calibrate_to: tuple[NDArray[np.float64], float] | None = None,
+                  stiffness_factors: Sequence[float] = (1.0,)) -> TemplateBank:
     """Damage templates and nuisance directions of the twin at each speed.
 
     Parameters
@@ -145,31 +187,94 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
         where the response change is close to linear in the loss).
     zones, zones_per_span, overlap
         Zones ``(K, 2)``, m; default :func:`zone_bank` with ``zones_per_span`` and ``overlap``.
+    track_profile
+        The rail profile ``(x_m, z_m)`` (e.g. :func:`shm.damage.track_estimate.profile_from_curvature`);
+        ``None``: smooth track.
+    axle_sensors, profile_wavelength_max_m
+        The axle accelerometers ``track_profile`` was estimated from and the estimate's longest wavelength,
+        m: the twin's own deflection under those axles, processed alike, is taken off the profile.
+    calibrate_to
+        ``(mean feature vector, mean speed)`` of the healthy passes: the twin's bending stiffness is
+        calibrated to them first (:func:`calibrate_stiffness`); ``None``: the published value.
+    stiffness_factors
+        Each zone's template is computed with the twin's bending stiffness times each factor, and the bank
+        holds them all (``K × len(stiffness_factors)`` templates, zone edges repeated): on rough track a
+        template turns away from the real change quickly as the stiffness is off (cos ≈ 0.8 at 3 %), and the
+        detector's maximum over the bank then takes the nearest.
     """
     from simulator.run import simulate_pass
 
     by_name = {s.name: s for s in train.sensors}
-    unknown = [s for s in sensors if s not in by_name]
+    unknown = [s for s in [*sensors, *axle_sensors] if s not in by_name]
     if unknown:
         raise ValueError(f"train {train.train_id!r} has no sensor(s) {unknown}")
     infos = [by_name[s] for s in sensors]
     z = (zone_bank(bridge, zones_per_span=zones_per_span, overlap=overlap) if zones is None
          else np.asarray(zones, dtype=np.float64))
     speeds = np.unique(np.asarray(speeds_mps, dtype=np.float64))
+    if not stiffness_factors or not all(0.5 <= f <= 2.0 for f in stiffness_factors):
+        raise ValueError(f"stiffness_factors must lie in [0.5, 2], got {list(stiffness_factors)}")
     if speeds.size == 0 or not np.all(np.isfinite(speeds)) or speeds[0] <= 0:
         raise ValueError(f"speeds_mps must be finite and > 0, got {list(speeds_mps)}")
 
     def run(sc: Scenario) -> NDArray[np.float64]:
         return np.asarray(features(simulate_pass(sc, pass_index=0)), dtype=np.float64)
 
+    axle_infos = [by_name[s] for s in axle_sensors]
+    with tempfile.TemporaryDirectory(prefix="shm-twin-") as tmp, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the approach beyond the estimated profile is level (a UserWarning)
+        path = str(Path(tmp) / "profile.csv")
+
+        def scenario(v: float, factor: float = 1.0, *, track: bool = True, with_axles: bool = False) -> Scenario:
+            sc = twin_scenario(bridge, train, [*infos, *axle_infos] if with_axles else infos, speed_mps=v)
+            sc = _with_track(sc, path) if track and track_profile is not None else sc
+            return _with(sc, stiffness_factor=factor) if factor != 1.0 else sc
+
+        def write_track(factor: float) -> None:
+            """The estimated profile less the twin's own deflection under the axles (the axles of the
+            measured passes felt both; the twin adds its own)."""
+            assert track_profile is not None
+            px, pz = (np.asarray(a, dtype=np.float64) for a in track_profile)
+            if axle_infos:
+                from shm.damage.track_estimate import axle_curvature, profile_from_curvature
+
+                v_ref = float(calibrate_to[1]) if calibrate_to is not None else float(speeds.mean())
+                b = simulate_pass(scenario(v_ref, factor, track=False, with_axles=True))
+                dx = float(px[1] - px[0])
+                ac = axle_curvature(b, sensors=axle_sensors, x_start_m=float(px[0]), x_end_m=float(px[-1]), dx_m=dx)
+                wx, w = profile_from_curvature([ac], wavelength_max_m=profile_wavelength_max_m)
+                pz = pz - np.interp(px, wx, w)
+            Path(path).write_text("x_m,z_m\n" + "".join(f"{a:.6f},{b:.9e}\n" for a, b in zip(px, pz, strict=True)))
+
+        factor = 1.0
+        if track_profile is not None:
+            write_track(factor)
+        if calibrate_to is not None:
+            factor = calibrate_stiffness(scenario(float(calibrate_to[1])), np.asarray(calibrate_to[0]), features)
+            if track_profile is not None and axle_infos:  # the deflection under the axles at the calibrated EI
+                write_track(factor)
+                factor = calibrate_stiffness(scenario(float(calibrate_to[1])), np.asarray(calibrate_to[0]), features)
+        templates, nuisance = [], []
+        for k, f in enumerate(stiffness_factors):
+            t_f, n_f = _bank_at(speeds, z, severity, lambda v, f=f: scenario(float(v), factor * f), run)  # type: ignore[misc]
+            templates = t_f if k == 0 else [a + b for a, b in zip(templates, t_f, strict=True)]
+            nuisance = nuisance or n_f
+        z = np.tile(z, (len(stiffness_factors), 1))
+    return TemplateBank(speeds_mps=speeds, zone_edges_m=z, templates=np.asarray(templates),
+                        nuisance=np.asarray(nuisance), nuisance_names=NUISANCE, stiffness_factor=factor,
+                        track="estimated" if track_profile is not None else "smooth")
+
+
+def _bank_at(speeds: NDArray[np.float64], z: NDArray[np.float64], severity: float,
+             scenario: Callable[[float], Scenario], run: Callable[[Scenario], NDArray[np.float64]]
+             ) -> tuple[list[list[NDArray[np.float64]]], list[list[NDArray[np.float64]]]]:
     templates, nuisance = [], []
     for v in speeds:
-        sc = twin_scenario(bridge, train, infos, speed_mps=float(v))
+        sc = scenario(float(v))
         y0 = run(sc)
         templates.append([run(_with(sc, damage=(DamageZone(x_start_m=float(a), x_end_m=float(b),
                                                            severity=severity),))) - y0 for a, b in z])
         nuisance.append([(run(_with(sc, speed_factor=1 + REL_STEP)) - y0) / REL_STEP,
                          (run(_with(sc, load_factor=1 + REL_STEP)) - y0) / REL_STEP,
                          (run(_with(sc, stiffness_factor=1 + REL_STEP)) - y0) / REL_STEP])
-    return TemplateBank(speeds_mps=speeds, zone_edges_m=z, templates=np.asarray(templates),
-                        nuisance=np.asarray(nuisance), nuisance_names=NUISANCE)
+    return templates, nuisance

@@ -63,6 +63,9 @@ class MethodAdapter:
     reference_type: type | None = None
     pooled: bool = False
     """The index reports per-zone statistics (``details["zone_statistics"]``) that a fleet score pools."""
+    reuses_reference: bool = False
+    """``reference(features_list, config, prior=ref)`` reuses the expensive part of ``ref`` (a reference of
+    a superset of the passes): ``shm baseline``'s leave-one-out refits pass it."""
 
 
 def _kw(cfg: MethodConfig, sel: Selection) -> dict[str, Any]:
@@ -359,7 +362,7 @@ METHODS: dict[str, MethodAdapter] = {
     "cadr": MethodAdapter(_cadr_features, _cadr_reference, _cadr_index),
     "tsm": MethodAdapter(_tsm_features, _tsm_reference, _tsm_index, TSMReference),
     "peaks": MethodAdapter(_peaks_features, None, _peaks_index),
-    "twin": MethodAdapter(twin_features, twin_reference, twin_index, pooled=True),
+    "twin": MethodAdapter(twin_features, twin_reference, twin_index, pooled=True, reuses_reference=True),
 }
 
 

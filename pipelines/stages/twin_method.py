@@ -9,6 +9,12 @@ directions come from a digital twin of the bridge and vehicles built from the st
 and ``TrainInfo`` (published values), found through the ``shm.twins`` entry-point group, so this module
 never imports the simulator. The index is the largest zone statistic; its zone locates the damage.
 
+When the instrumented vehicles also carry axle accelerometers, the twin runs on the rail profile
+estimated from them (:mod:`shm.damage.track_estimate`): on rough track most of the change a local
+stiffness loss causes in the body response comes from the dynamic wheel loads of the irregularity, which a
+twin on smooth track does not have. The twin's bending stiffness is calibrated to the healthy passes' mean
+features (:func:`simulator.twin.calibrate_stiffness`).
+
 The per-zone statistics travel in the result's details (``zone_statistics``), so that the scoring
 stage can pool the last passes of a bridge (``fleet_score``, see :mod:`pipelines.stages.fleet`).
 """
@@ -17,7 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from importlib.metadata import entry_points
@@ -33,10 +38,6 @@ from shm.meta import BridgeInfo, TrainInfo
 
 __all__ = ["TwinFeatures", "TwinParams", "twin_features", "twin_index", "twin_params", "twin_reference"]
 
-_BANK_CACHE: OrderedDict[str, Any] = OrderedDict()
-"""Template banks by asset info, sensors, speeds and params: ``shm baseline`` fits the reference once per
-left-out pass, and the twin's templates do not depend on which healthy pass is left out."""
-_BANK_CACHE_SIZE = 8
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,14 @@ class TwinParams:
         ("load",), doc="twin nuisance directions projected out of the templates")
     twin_speeds: int = param(3, ge=1, le=9, doc="speeds across the healthy range at which the twin runs")
     fleet_passes: int = param(10, ge=2, le=1000, doc="passes pooled by fleet_score")
+    track: Literal["auto", "smooth", "estimated"] = param(
+        "auto", doc="rail profile of the twin: estimated from axle accelerometers (auto: when the train has them)")
+    track_before_m: float = param(15.0, ge=0.0, le=200.0, doc="profile estimated from this far before the bridge, m")
+    track_wavelength_max_m: float = param(40.0, gt=1.0, le=500.0, doc="longest profile wavelength kept, m")
+    calibrate: bool = param(False, doc="calibrate the twin's bending stiffness to the healthy passes' mean "
+                                       "features (with an estimated rail profile only)")
+    stiffness_factors: tuple[float, ...] = param((0.95, 1.0, 1.05), ge=0.5, le=2.0,
+                                                 doc="templates with the twin's bending stiffness times each")
     twin: str = param("fe", doc="entry point of the shm.twins group that builds the templates")
 
 
@@ -82,6 +91,8 @@ class TwinFeatures:
     bridge: BridgeInfo
     train: TrainInfo
     params: str = "{}"
+    axle: Any = None
+    """:class:`shm.damage.track_estimate.AxleCurvature` of the axle accelerometers, or ``None``."""
 
     @property
     def speed_mps(self) -> float:
@@ -111,9 +122,21 @@ def twin_features(b: Bundle, cfg: MethodConfig, sel: Selection) -> TwinFeatures:
     p = twin_params(cfg)
     if b.train is None:
         raise ValueError("the twin method needs TrainInfo")
-    prof = profile_features(b, sensors=sel.sensors, wavelength_min_m=p.wavelength_min_m, before_m=p.before_m,
-                            after_m=p.after_m, covariates=_measured_covariates(b, sel.sensors))
-    return TwinFeatures(prof, b.bridge, b.train, json.dumps({f.name: getattr(p, f.name) for f in fields(p)}))
+    by_name = {s.name: s for s in b.train.sensors}
+    body = tuple(n for n in sel.sensors if by_name.get(n) is None or not (by_name[n].dof or "").startswith("axle"))
+    axles = tuple(n for n in sel.sensors if n not in body)
+    prof = profile_features(b, sensors=body, wavelength_min_m=p.wavelength_min_m, before_m=p.before_m,
+                            after_m=p.after_m, covariates=_measured_covariates(b, body))
+    axle = None
+    if axles and p.track != "smooth":
+        from shm.damage.track_estimate import axle_curvature
+
+        edges = b.bridge.span_edges_m()
+        axle = axle_curvature(b, sensors=axles, x_start_m=float(edges[0]) - p.track_before_m,
+                              x_end_m=float(edges[-1]) + p.after_m, dx_m=p.wavelength_min_m / 8)
+    elif p.track == "estimated":
+        raise ValueError("params.track = 'estimated' needs axle accelerometers on the instrumented vehicles")
+    return TwinFeatures(prof, b.bridge, b.train, json.dumps({f.name: getattr(p, f.name) for f in fields(p)}), axle)
 
 
 def _twin_builder(name: str) -> Callable[..., Any]:
@@ -130,19 +153,16 @@ def _speed_range(speeds: list[float]) -> tuple[float, float]:
 
 
 SPEED_MARGIN_MPS = 0.5
-"""The twin runs a little beyond the healthy speeds, so that the reference fitted without one healthy pass
-(leave-one-out in ``shm baseline``) reuses the same templates."""
+"""The twin runs a little beyond the healthy speeds (the reference interpolates its templates in speed)."""
 
 
-def _bank(f0: TwinFeatures, speed_range: tuple[float, float], p: TwinParams) -> Any:
+def _bank(fs: list[TwinFeatures], p: TwinParams) -> Any:
+    """The twin's templates for the healthy passes ``fs``: rail profile from their axle accelerometers (if
+    any), bending stiffness calibrated to their mean features, templates over their speed range."""
     from shm.damage.subspace import TemplateBank, profile_features
 
-    key = json.dumps([repr(f0.bridge), repr(f0.train), f0.profile.sensors, f0.params], default=str)
-    lo, hi = speed_range
-    hit = _BANK_CACHE.get(key)
-    if hit is not None and hit.speeds_mps[0] <= lo + SPEED_MARGIN_MPS and hit.speeds_mps[-1] >= hi - SPEED_MARGIN_MPS:
-        _BANK_CACHE.move_to_end(key)
-        return hit
+    f0 = fs[0]
+    lo, hi = _speed_range([f.speed_mps for f in fs])
     n_pos = f0.profile.position_m.shape[0]
 
     def feats(b: Bundle) -> Any:
@@ -153,18 +173,25 @@ def _bank(f0: TwinFeatures, speed_range: tuple[float, float], p: TwinParams) -> 
                              f"{len(f0.profile.sensors) * n_pos}")
         return v
 
+    track = None
+    if p.track != "smooth" and all(f.axle is not None for f in fs):
+        from shm.damage.track_estimate import profile_from_curvature
+
+        track = profile_from_curvature([f.axle for f in fs], wavelength_max_m=p.track_wavelength_max_m)
+    calibrate_to = None
+    if p.calibrate and track is not None:  # on smooth track the twin cannot reproduce the healthy response
+        calibrate_to = (np.mean([f.profile.vector for f in fs], axis=0), float(np.mean([f.speed_mps for f in fs])))
     speeds = (0.5 * (lo + hi),) if p.twin_speeds == 1 else tuple(float(v) for v in np.linspace(lo, hi, p.twin_speeds))
     build = _twin_builder(p.twin)
     bank = build(f0.bridge, f0.train, f0.profile.sensors, speeds_mps=speeds, features=feats, severity=p.severity,
-                 zones_per_span=p.zones_per_span, overlap=p.overlap)
+                 zones_per_span=p.zones_per_span, overlap=p.overlap, track_profile=track,
+                 axle_sensors=f0.axle.sensors if track is not None else (),
+                 profile_wavelength_max_m=p.track_wavelength_max_m, calibrate_to=calibrate_to,
+                 stiffness_factors=p.stiffness_factors)
     keep = [i for i, n in enumerate(bank.nuisance_names) if n in p.nuisance]
-    bank = TemplateBank(bank.speeds_mps, bank.zone_edges_m, bank.templates, bank.nuisance[:, keep, :],
-                        tuple(bank.nuisance_names[i] for i in keep))
-    _BANK_CACHE[key] = bank
-    _BANK_CACHE.move_to_end(key)
-    while len(_BANK_CACHE) > _BANK_CACHE_SIZE:
-        _BANK_CACHE.popitem(last=False)
-    return bank
+    return TemplateBank(bank.speeds_mps, bank.zone_edges_m, bank.templates, bank.nuisance[:, keep, :],
+                        tuple(bank.nuisance_names[i] for i in keep), stiffness_factor=bank.stiffness_factor,
+                        track=bank.track)
 
 
 def _params_of(f: TwinFeatures, config: MethodConfig | None) -> TwinParams:
@@ -174,14 +201,18 @@ def _params_of(f: TwinFeatures, config: MethodConfig | None) -> TwinParams:
                 file="<features>", prefix="params")
 
 
-def twin_reference(fs: list[Any], config: MethodConfig | None = None) -> Any:
-    """The healthy :class:`shm.damage.subspace.SubspaceReference` (the twin's bank is cached)."""
+def twin_reference(fs: list[Any], config: MethodConfig | None = None, prior: Any = None) -> Any:
+    """The healthy :class:`shm.damage.subspace.SubspaceReference`.
+
+    ``prior``: a reference fitted on a superset of ``fs`` (``shm baseline``'s leave-one-out refits) whose
+    twin templates are reused, so the twin runs once per baseline.
+    """
     from shm.damage.subspace import fit_subspace_reference
 
     if not fs:
         raise ValueError("twin: no healthy passes")
     p = _params_of(fs[0], config)
-    bank = _bank(fs[0], _speed_range([f.speed_mps for f in fs]), p)
+    bank = prior.bank if prior is not None else _bank(list(fs), p)
     return fit_subspace_reference([f.profile for f in fs], bank, speed_degree=p.speed_degree,
                                   covariates=("speed_mps", "load_n", "temperature_c"), covariance=p.covariance)
 

@@ -175,6 +175,10 @@ class TemplateBank:
         Derivative-like nuisance directions (speed, load, stiffness, …), shape ``(n_s, m, p)``.
     nuisance_names
         Names of the nuisance directions.
+    stiffness_factor
+        Factor on the published bending stiffness the twin was calibrated to.
+    track
+        ``"smooth"`` or ``"estimated"``: the rail profile the twin ran on.
     """
 
     speeds_mps: NDArray[np.float64]
@@ -182,6 +186,8 @@ class TemplateBank:
     templates: NDArray[np.float64]
     nuisance: NDArray[np.float64]
     nuisance_names: tuple[str, ...] = ()
+    stiffness_factor: float = 1.0
+    track: str = "smooth"
 
     def at(self, speed_mps: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Templates ``(K, p)`` and nuisance ``(m, p)`` interpolated linearly in speed (clamped)."""
@@ -300,6 +306,8 @@ class SubspaceReference:
         The :class:`TemplateBank`.
     n_passes
         Healthy passes used.
+    twin_stiffness_factor, twin_track
+        The twin's calibrated stiffness factor and track (:class:`TemplateBank`).
     """
 
     sensors: tuple[str, ...]
@@ -317,12 +325,15 @@ class SubspaceReference:
     templates: NDArray[np.float64]
     nuisance: NDArray[np.float64]
     n_passes: int
+    twin_stiffness_factor: float = 1.0
+    twin_track: str = "smooth"
 
     @property
     def bank(self) -> TemplateBank:
         """The twin's templates."""
         return TemplateBank(np.asarray(self.speeds_mps), np.asarray(self.zone_edges_m), np.asarray(self.templates),
-                            np.asarray(self.nuisance))
+                            np.asarray(self.nuisance), stiffness_factor=float(self.twin_stiffness_factor),
+                            track=str(self.twin_track))
 
     def expected(self, covariates: Mapping[str, float]) -> NDArray[np.float64]:
         """The healthy feature vector at ``covariates``."""
@@ -403,7 +414,8 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
                              speeds_mps=np.asarray(bank.speeds_mps, dtype=np.float64),
                              zone_edges_m=np.asarray(bank.zone_edges_m, dtype=np.float64),
                              templates=np.asarray(bank.templates, dtype=np.float64),
-                             nuisance=np.asarray(bank.nuisance, dtype=np.float64), n_passes=n)
+                             nuisance=np.asarray(bank.nuisance, dtype=np.float64), n_passes=n,
+                             twin_stiffness_factor=float(bank.stiffness_factor), twin_track=str(bank.track))
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,11 @@
 ``shm analyze`` on real MCAP files.
 
 Oracles: the simulated truth of a 30 % stiffness loss over 10 % of the span (the detector never sees it):
-the pooled ``fleet_score`` of damaged passes lies above the threshold (1.0) and above every healthy
-window, healthy windows stay below it, and the located zone lies within 10 % of the span of the true
-zone; the baseline file carries the fleet calibration.
+on ISO 8608 class A track, with the rail profile estimated from the axle accelerometers, the per-pass
+``score`` of damaged passes lies above every healthy pass's, the pooled ``fleet_score`` of damaged passes
+lies above the threshold (1.0) while healthy windows stay below it, and the located zone lies within 10 %
+of the span of the true zone; the baseline file carries the fleet calibration and says the twin ran on
+the estimated profile.
 """
 
 from __future__ import annotations
@@ -71,6 +73,24 @@ dof = "body"
 quantity = "acceleration"
 fs_hz = 100.0
 snr_db = 30.0
+
+[[sensors]]
+name = "v1_axle"
+on = "vehicle"
+vehicle = 0
+dof = "axle1"
+quantity = "acceleration"
+fs_hz = 100.0
+snr_db = 30.0
+
+[[sensors]]
+name = "v2_axle"
+on = "vehicle"
+vehicle = 1
+dof = "axle1"
+quantity = "acceleration"
+fs_hz = 100.0
+snr_db = 30.0
 """
 PIPELINE = """
 site = "demo"
@@ -104,6 +124,7 @@ def test_twin_detects_and_locates_through_the_cli(shm_exe: list[str], tmp_path: 
     run(shm_exe, "baseline", "healthy.mcap", "--config", "p.toml", "--out", "b.npz", cwd=tmp_path)
     fleet = load_baseline(tmp_path / "b.npz").methods["twin"].fleet
     assert fleet is not None and fleet.passes == 4 and fleet.threshold > 0
+    assert load_baseline(tmp_path / "b.npz").methods["twin"].reference.twin_track == "estimated"
     rows = {}
     for name in ("test", "damaged"):
         run(shm_exe, "analyze", f"{name}.mcap", "--config", "p.toml", "--baseline", "b.npz", "--out", f"{name}.csv",
@@ -113,5 +134,6 @@ def test_twin_detects_and_locates_through_the_cli(shm_exe: list[str], tmp_path: 
     fd = rows["damaged"].query("metric == 'fleet_score'").value
     assert len(fh) == len(fd) == 8 - 4 + 1  # one fleet score per pass once the window is full
     assert fh.max() < 1.0 < fd.min()
+    assert rows["test"].query("metric == 'score'").value.max() < rows["damaged"].query("metric == 'score'").value.min()
     loc = rows["damaged"].query("metric == 'score'").location_m
     assert abs(loc.median() - ZONE_CENTRE_M) < 0.1 * SPAN_M
