@@ -47,8 +47,6 @@ from pathlib import Path
 from typing import Literal, TypeVar
 
 import numpy as np
-from scipy import stats
-from sklearn.linear_model import LinearRegression
 
 __all__ = [
     "BASELINE_FORMAT",
@@ -194,6 +192,8 @@ def _threshold(alpha_each: float, n: int, p: int, tail: str) -> float:
     if dof < 1:
         raise ValueError(f"{n} healthy passes are too few for {p} covariates (need at least {p + 2})")
     q = alpha_each / 2 if tail == "both" else alpha_each
+    from scipy import stats  # imported here: 1.5 s that every command loading a baseline would pay
+
     return float(stats.t.ppf(1.0 - q, dof) * np.sqrt(1.0 + 1.0 / n))
 
 
@@ -246,6 +246,8 @@ def fit_baseline(values: Mapping[str, np.ndarray], covariates: Mapping[str, np.n
             raise ValueError(f"tails[{k!r}]={tail!r} must be one of {', '.join(_TAILS)}")
         y = y_all[k]
         if cols:
+            from sklearn.linear_model import LinearRegression  # imported here, only fitting needs it
+
             reg = LinearRegression().fit(zs, y)
             intercept, coef = float(reg.intercept_), tuple(float(c) for c in reg.coef_)
         else:
