@@ -5,18 +5,27 @@ configuration error names the file and the key it comes from before any time ste
 and checks every vehicle sensor against them, the sensor rates against a given ``solver.dt_s``, the modal
 reduction against the mesh and a decelerating train against the bridge end. :func:`vehicle_sensor_target`
 is shared with :mod:`simulator.run`, so the same message is given at load time and at run time.
+
+At run time, :func:`check_finite_output` stops a pass whose output is not finite (:class:`SimulationError`,
+exit 1) and :func:`likely_key` names the scenario key most likely to blame: the physical value furthest,
+in decades, from a typical one.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
+
+import numpy as np
 
 from shm.config import ConfigError
 from simulator.interaction.vehicle_set import VehicleSet, stack_vehicles
 from simulator.scenario import Scenario, SensorConfig
 from simulator.trains import place_vehicles
 
-__all__ = ["check_scenario", "free_dofs", "vehicle_sensor_target"]
+__all__ = ["SimulationError", "check_finite_output", "check_scenario", "free_dofs", "likely_key",
+           "vehicle_sensor_target"]
 
 
 def vehicle_sensor_target(s: SensorConfig, vs: VehicleSet) -> tuple[str, int] | tuple[str, str]:
@@ -106,3 +115,72 @@ def check_scenario(scenario: Scenario, file: str) -> None:
             raise ConfigError(file, "motion.acceleration_mps2",
                               f"the train stops {stop:.3f} m from the bridge start, before its last axle leaves the "
                               f"bridge ({need:.3f} m): give solver.t_end_s")
+
+
+class SimulationError(RuntimeError):
+    """A pass produced output that cannot be published (non-finite samples): a runtime failure, exit 1.
+
+    ``key`` is the scenario key most likely to blame (:func:`likely_key`).
+    """
+
+    def __init__(self, file: str, key: str, reason: str) -> None:
+        self.file, self.key, self.reason = file, key, reason
+        super().__init__(f"{file}: {reason}; likely cause: {key}")
+
+
+TYPICAL = {"E_pa": 3e10, "I_m4": 1.0, "mass_per_m_kg": 1e4, "spans_m": 20.0, "support_stiffness_n_per_m": 1e9,
+           "elements_per_span": 40.0, "speed_mps": 30.0, "mass_kg": 3e4, "axle_mass_kg": 1e3, "bogie_mass_kg": 3e3,
+           "wheelset_mass_kg": 1.5e3, "stiffness_n_per_m": 1e6, "damping_ns_per_m": 1e4, "tyre_stiffness_n_per_m": 1e9,
+           "tyre_damping_ns_per_m": 1e4, "pitch_inertia_kgm2": 1e6, "bogie_pitch_inertia_kgm2": 3e3,
+           "primary_stiffness_n_per_m": 1e6, "primary_damping_ns_per_m": 1e4, "secondary_stiffness_n_per_m": 1e6,
+           "secondary_damping_ns_per_m": 1e4, "axle_spacing_m": 2.5, "bogie_spacing_m": 17.5, "wheelbase_m": 2.5,
+           "fs_hz": 200.0, "noise_std": 1e-2, "dt_s": 1e-3, "t_end_s": 5.0, "free_vibration_s": 1.0}
+"""Typical values of the physical keys :func:`likely_key` ranks (by field name)."""
+
+
+def _candidates(obj: Any, prefix: str) -> list[tuple[str, float]]:
+    out: list[tuple[str, float]] = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        if dataclasses.is_dataclass(value):
+            out += _candidates(value, key)
+        elif isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0]):
+            for i, v in enumerate(value):
+                out += _candidates(v, f"{key}[{i}]")
+        elif f.name in TYPICAL:
+            values = value if isinstance(value, tuple) else (value,)
+            for i, v in enumerate(values):
+                if isinstance(v, int | float) and not isinstance(v, bool) and v > 0:
+                    out.append((f"{key}[{i}]" if isinstance(value, tuple) else key, float(v)))
+    return out
+
+
+def likely_key(scenario: Scenario, *, under: str = "", with_value: bool = False) -> str:
+    """The physical key (under the table ``under``, e.g. ``"bridge"``) whose value lies furthest, in decades,
+    from a typical one (:data:`TYPICAL`); ``"key = value"`` with ``with_value``; ``under`` itself when nothing
+    is ranked."""
+    ranked = [(abs(math.log10(v / TYPICAL[k.rsplit(".", 1)[-1].split("[")[0]])), k, v)
+              for k, v in _candidates(scenario, "") if k.startswith(under)]
+    if not ranked:
+        return under or "(top level)"
+    _, key, value = max(ranked)
+    return f"{key} = {value:g}" if with_value else key
+
+
+def check_finite_output(records: Any, scenario: Scenario, *, pass_index: int, file: str,
+                        odometry: Any = None) -> None:
+    """Raise :class:`SimulationError` when a record's samples (or the odometry) hold NaN or ±inf.
+
+    Such a pass would be published and recorded as is, and every consumer would drop it
+    (``non_finite``); the run stops instead, before the pass is written.
+    """
+    arrays = [(f"sensor {name!r}", np.asarray(r.samples)) for name, r in records.items()]
+    if odometry is not None:
+        arrays += [("odometry position", np.asarray(odometry.position_m)), ("odometry speed",
+                                                                             np.asarray(odometry.speed_mps))]
+    for what, a in arrays:
+        bad = int(a.size - np.count_nonzero(np.isfinite(a)))
+        if bad:
+            raise SimulationError(file, likely_key(scenario, with_value=True),
+                                  f"pass {pass_index}: {what} has {bad} non-finite sample(s) of {a.size}")

@@ -11,6 +11,11 @@ from dataclasses import dataclass
 
 from shm.config import param
 
+MAX_RELATIVE_ERROR = 10.0
+"""Upper bound of the relative TrainInfo errors (a register off by a factor of 11)."""
+MAX_OFFSET = 1e6
+"""Sensor offsets and drifts per second, in the sensor's unit."""
+
 __all__ = [
     "LoadWeighingConfig",
     "MeasurementConfig",
@@ -24,15 +29,17 @@ __all__ = [
 class OdometryErrorConfig:
     """Odometry (GNSS fixes + tachometer dead reckoning) and axle-counter errors."""
 
-    gnss_sigma_m: float = param(0.0, ge=0.0, doc="standard deviation of each GNSS position fix, m (drawn per fix)")
+    gnss_sigma_m: float = param(0.0, ge=0.0, le=1e4,
+                                doc="standard deviation of each GNSS position fix, m (drawn per fix)")
     gnss_rate_hz: float | None = param(None, gt=0.0, doc="GNSS fix rate, Hz; omit: one fix at the start of "
                                                          "each pass, dead reckoning after it")
     scale_error: float = param(0.0, gt=-1.0, lt=1.0, doc="tachometer scale error (wheel radius off by this "
                                                           "fraction): distance and speed × (1 + scale_error)")
-    drift_mps: float = param(0.0, doc="tachometer drift: position error growing at this rate since the last fix, m/s")
-    axle_event_jitter_s: float = param(0.0, ge=0.0, doc="standard deviation of each axle event's time, s")
+    drift_mps: float = param(0.0, ge=-100.0, le=100.0,
+                             doc="tachometer drift: position error growing at this rate since the last fix, m/s")
+    axle_event_jitter_s: float = param(0.0, ge=0.0, le=10.0, doc="standard deviation of each axle event's time, s")
     axle_event_miss_rate: float = param(0.0, ge=0.0, lt=1.0, doc="probability that an axle event is lost")
-    axle_event_extra_rate: float = param(0.0, ge=0.0, doc="spurious axle events per true event (Poisson mean)")
+    axle_event_extra_rate: float = param(0.0, ge=0.0, le=10.0, doc="spurious axle events per true event (Poisson mean)")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if self.gnss_rate_hz is not None and self.gnss_rate_hz > 1e3:
@@ -43,12 +50,16 @@ class OdometryErrorConfig:
 class TrainInfoErrorConfig:
     """Relative errors of the vehicle parameters the stream's ``TrainInfo`` carries (the register is off)."""
 
-    mass_error: float = param(0.0, gt=-1.0, doc="masses and inertias (kg, kg·m²) and moving-force axle loads "
-                                                "reported × (1 + mass_error)")
-    stiffness_error: float = param(0.0, gt=-1.0, doc="stiffnesses (N/m) reported × (1 + stiffness_error)")
-    damping_error: float = param(0.0, gt=-1.0, doc="damping coefficients (N·s/m) reported × (1 + damping_error)")
-    axle_spacing_error: float = param(0.0, gt=-1.0, doc="axle offsets and spacings (m) reported × "
-                                                        "(1 + axle_spacing_error)")
+    mass_error: float = param(0.0, gt=-1.0, le=MAX_RELATIVE_ERROR,
+                              doc="masses and inertias (kg, kg·m²) and moving-force axle loads "
+                                  "reported × (1 + mass_error)")
+    stiffness_error: float = param(0.0, gt=-1.0, le=MAX_RELATIVE_ERROR,
+                                   doc="stiffnesses (N/m) reported × (1 + stiffness_error)")
+    damping_error: float = param(0.0, gt=-1.0, le=MAX_RELATIVE_ERROR,
+                                 doc="damping coefficients (N·s/m) reported × (1 + damping_error)")
+    axle_spacing_error: float = param(0.0, gt=-1.0, le=MAX_RELATIVE_ERROR,
+                                      doc="axle offsets and spacings (m) reported × "
+                                          "(1 + axle_spacing_error)")
 
 
 @dataclass(frozen=True)
@@ -57,10 +68,12 @@ class SensorErrorConfig:
 
     gain_sigma: float = param(0.0, ge=0.0, lt=0.5, doc="relative standard deviation of each sensor's gain, "
                                                        "drawn once per sensor per run")
-    offset: dict[str, float] = param(default_factory=dict, doc="constant offset per sensor name, in the "
-                                                               "sensor's unit")
-    drift_per_s: dict[str, float] = param(default_factory=dict, doc="offset growth per sensor name since the "
-                                                                    "run start, in the sensor's unit per s")
+    offset: dict[str, float] = param(default_factory=dict, ge=-MAX_OFFSET, le=MAX_OFFSET,
+                                     doc="constant offset per sensor name, in the "
+                                         "sensor's unit")
+    drift_per_s: dict[str, float] = param(default_factory=dict, ge=-MAX_OFFSET, le=MAX_OFFSET,
+                                          doc="offset growth per sensor name since the "
+                                              "run start, in the sensor's unit per s")
     clock_skew_ppm: float = param(0.0, gt=-1e4, lt=1e4, doc="vehicle clock rate relative to the bridge clock, ppm "
                                                             "(vehicle sensors and odometry are stamped by it)")
 

@@ -46,8 +46,8 @@ from shm.config import ConfigError
 from shm.meta import AxleEvent, BridgeInfo, Odometry, SensorInfo, TrainInfo, Truth, VehicleInfo
 from shm.record import QUANTITY_UNITS, Record
 from shm.timebase import NS_PER_S
-from simulator.bridge import Bridge, build_bridge
-from simulator.checks import vehicle_sensor_target
+from simulator.bridge import Bridge, build_bridge, youngs_modulus_pa
+from simulator.checks import check_finite_output, likely_key, vehicle_sensor_target
 from simulator.integrators import hht, newmark
 from simulator.interaction.solve import BridgePoint, Response, SolverInput, solve
 from simulator.interaction.vehicle_set import VehicleSet, stack_vehicles
@@ -76,6 +76,10 @@ train is on the bridge, within this many cycles (see :func:`band_steps_per_perio
 
 MAX_BAND_STEPS_PER_PERIOD = 80
 """Cap of :func:`band_steps_per_period` (very long trains would otherwise ask for tiny steps)."""
+
+MAX_STEPS = 200_000_000
+"""Most integration steps of one pass (a day at 2.3 kHz): more is a configuration error naming the key,
+not a run that never ends."""
 
 
 
@@ -191,11 +195,17 @@ def _loaded_time_s(scenario: Scenario, x0: float, v: float, train_length_m: floa
 def prepare_pass(scenario: Scenario, pass_index: int = 0) -> PassSetup:
     """Bridge at the pass temperature and damage, vehicles with the pass mass, time step and duration."""
     op = operational(scenario, pass_index)
+    cfg = scenario.bridge.at_pass(pass_index)
     try:
-        bridge = build_bridge(scenario.bridge.at_pass(pass_index), temperature_c=op.temperature_c)
+        youngs_modulus_pa(cfg, op.temperature_c)
     except ValueError as exc:
         raise ConfigError(scenario_source(scenario), "bridge.temperature_coefficient_per_c",
                           f"pass {pass_index}: {exc}") from None
+    try:
+        bridge = build_bridge(cfg, temperature_c=op.temperature_c)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:  # an overflow in E, I, spans or masses
+        raise ConfigError(scenario_source(scenario), likely_key(scenario, under="bridge"),
+                          f"pass {pass_index}: the bridge model cannot be built: {exc}") from None
     placed, x0, coupler = place_vehicles(scenario, mass_factor=op.mass_factor)
     vs = stack_vehicles(placed, coupler=coupler)
     f_veh = [float(f.max()) for v in placed if (f := v.model.natural_frequencies_hz()).size]
@@ -227,6 +237,12 @@ def prepare_pass(scenario: Scenario, pass_index: int = 0) -> PassSetup:
                               f"at {op.speed_mps:.4g} m/s (pass {pass_index}) the train stops before leaving the "
                               "bridge; give solver.t_end_s")
         t_end = t_leave + scenario.solver.free_vibration_s
+    if t_end / dt > MAX_STEPS:
+        key = ("solver.dt_s" if scenario.solver.dt_s is not None else
+               "solver.t_end_s" if scenario.solver.t_end_s is not None else likely_key(scenario))
+        raise ConfigError(scenario_source(scenario), key,
+                          f"pass {pass_index}: {t_end:.4g} s at dt = {dt:.3g} s (f_max = {f_max:.4g} Hz) is "
+                          f"{t_end / dt:.3g} integration steps, more than {MAX_STEPS:.0e}")
     return PassSetup(op=op, bridge=bridge, vehicles=vs, x0_m=x0, dt_s=dt, t_end_s=t_end, f_max_hz=f_max)
 
 
@@ -451,6 +467,7 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
     records, b_sensors, v_sensors = _records(scenario, setup, resp, pass_index=pass_index, t_start_ns=t_start_ns,
                                              t_vehicle_ns=t_vehicle, run_start_ns=run_start, formulation=formulation)
     odo = _odometry(scenario, setup, pass_index=pass_index, t_vehicle_ns=t_vehicle)
+    check_finite_output(records, scenario, pass_index=pass_index, file=scenario_source(scenario), odometry=odo)
     events = _axle_events(scenario, setup, t_start_ns, setup.t_end_s)
     e = scenario.measurement.odometry
     events = perturb_axle_events(events, rng=measurement_rng(scenario.passes.seed, "axle_events", pass_index),

@@ -3,6 +3,11 @@
 Every key is documented in ``docs/configs.md``. Units are SI and appear in key names. Loading goes
 through :func:`shm.config.load_config`, so unknown keys, wrong types and out-of-range values are
 rejected with the file, the key and the reason.
+
+Every physical value has plausible bounds (docs/configs.md, "Plausible bounds"): far beyond any railway
+bridge or train, but tight enough that no value in range overflows the model or makes a run of one
+pass take longer than a working day; a value outside them is a typing error (``1e308``, a missing
+decimal point) and is rejected at load time, naming the key.
 """
 
 from __future__ import annotations
@@ -40,15 +45,64 @@ VEHICLE_DOFS = ("body", "body_pitch", "bogie1", "bogie2", "bogie1_pitch", "bogie
 SEVERITY_CAP = 0.99
 """A growing damage zone's severity stops here (D = 1 would remove the stiffness altogether)."""
 
+# Plausible bounds (docs/configs.md, "Plausible bounds"): each a decade or more beyond real bridges and
+# trains, each small enough that the model stays finite in float64 and a run stays bounded.
+MAX_SPEED_MPS = 200.0
+"""720 km/h: above any rail speed record (160 m/s)."""
+MIN_SPEED_MPS = 0.1
+"""The slowest pass speed (:func:`simulator.run.operational` never draws less)."""
+MAX_ACCELERATION_MPS2 = 10.0
+"""About 1 g; trains brake at under 3 m/s²."""
+MAX_MASS_KG = 1e7
+"""Any one mass of a vehicle (a loaded wagon is about 1e5 kg)."""
+MAX_MASS_PER_M_KG = 1e6
+"""Bridge mass per metre (heavy concrete decks: about 5e4 kg/m)."""
+MIN_E_PA, MAX_E_PA = 1e6, 1e13
+"""Young's modulus (rubber about 1e6 Pa, steel 2.1e11 Pa)."""
+MAX_I_M4 = 1e4
+"""Second moment of area (large box girders: about 1e2 m⁴)."""
+MIN_SPAN_M, MAX_SPAN_M = 0.5, 1000.0
+"""Span length (the longest railway girder, truss and arch spans: about 550 m)."""
+MAX_ELEMENTS_PER_SPAN = 1000
+MAX_ELEMENTS = 20_000
+"""Beam elements over all spans (the FE model's size)."""
+MAX_MODES = 1000
+MAX_STIFFNESS_N_PER_M = 1e13
+"""Springs: suspensions, tyres, supports (stiff bearings are about 1e10 N/m)."""
+MAX_DAMPING_NS_PER_M = 1e10
+MAX_INERTIA_KGM2 = 1e9
+MAX_VEHICLE_LENGTH_M = 100.0
+"""Axle spacings, wheelbases and bogie spacings within a vehicle."""
+MAX_LENGTH_M = 1e5
+"""Positions and track lengths along the line near the bridge (100 km)."""
+MAX_CHAINAGE_M = 1e8
+"""Chainage of the bridge along the line (100 000 km)."""
+MIN_TEMPERATURE_C, MAX_TEMPERATURE_C = -80.0, 100.0
+MAX_TEMPERATURE_COEFFICIENT_PER_C = 0.1
+"""Relative change of E per °C (concrete: about -0.003)."""
+MIN_DT_S, MAX_DT_S = 1e-7, 1.0
+MAX_DURATION_S = 86_400.0
+"""One pass (solver.t_end_s, free_vibration_s): a day."""
+MIN_FS_HZ, MAX_FS_HZ = 1e-3, 1e5
+MIN_SNR_DB, MAX_SNR_DB = -40.0, 200.0
+"""Signal-to-noise ratio (200 dB is noise at float64 rounding)."""
+MAX_NOISE_STD = 1e6
+"""Absolute noise, in the sensor's unit (m, m/s², rad, N or °C)."""
+MAX_VEHICLES = 1000
+MAX_PASSES = 100_000
+"""Passes of one run (about 30 years of an hourly train)."""
+MAX_GAP_S = 1e7
+"""Pause between passes (about four months)."""
+
 
 @dataclass(frozen=True)
 class DamageZone:
     """A stiffness reduction ``D = ΔE/E`` over ``[x_start_m, x_end_m]`` from the bridge start."""
 
-    x_start_m: float = param(ge=0.0, doc="start of the zone, m from the bridge start")
-    x_end_m: float = param(gt=0.0, doc="end of the zone, m from the bridge start")
+    x_start_m: float = param(ge=0.0, le=MAX_LENGTH_M, doc="start of the zone, m from the bridge start")
+    x_end_m: float = param(gt=0.0, le=MAX_LENGTH_M, doc="end of the zone, m from the bridge start")
     severity: float = param(ge=0.0, lt=1.0, doc="D = ΔE/E in [0, 1)")
-    onset_pass: int = param(0, ge=0, doc="0-based index of the first pass of the run with this zone")
+    onset_pass: int = param(0, ge=0, le=MAX_PASSES, doc="0-based index of the first pass of the run with this zone")
     growth_per_pass: float = param(0.0, ge=0.0, lt=1.0, doc="severity added per pass after the onset "
                                                             "(capped at 0.99)")
 
@@ -71,37 +125,43 @@ class DamageZone:
 class PublishedBridge:
     """The bridge as published (design values in the asset register); an omitted key = the simulated value."""
 
-    E_pa: float | None = param(None, gt=0.0, doc="published Young's modulus, Pa")
-    I_m4: float | None = param(None, gt=0.0, doc="published second moment of area, m^4")
-    mass_per_m_kg: float | None = param(None, gt=0.0, doc="published mass per unit length, kg/m")
+    E_pa: float | None = param(None, gt=0.0, le=MAX_E_PA, doc="published Young's modulus, Pa")
+    I_m4: float | None = param(None, gt=0.0, le=MAX_I_M4, doc="published second moment of area, m^4")
+    mass_per_m_kg: float | None = param(None, gt=0.0, le=MAX_MASS_PER_M_KG,
+                                        doc="published mass per unit length, kg/m")
     damping_ratio: float | None = param(None, ge=0.0, lt=1.0, doc="published damping ratio")
-    support_stiffness_n_per_m: float | None = param(None, gt=0.0, doc="published support stiffness, N/m")
+    support_stiffness_n_per_m: float | None = param(None, gt=0.0, le=MAX_STIFFNESS_N_PER_M,
+                                                    doc="published support stiffness, N/m")
 
 
 @dataclass(frozen=True)
 class BridgeConfig:
     """Euler–Bernoulli beam bridge of one or more spans."""
 
-    spans_m: tuple[float, ...] = param(gt=0.0, doc="span lengths, m; several values = several spans")
-    E_pa: float = param(gt=0.0, doc="Young's modulus, Pa")
-    I_m4: float = param(gt=0.0, doc="second moment of area, m^4")
-    mass_per_m_kg: float = param(gt=0.0, doc="mass per unit length, kg/m")
+    spans_m: tuple[float, ...] = param(ge=MIN_SPAN_M, le=MAX_SPAN_M,
+                                       doc="span lengths, m; several values = several spans")
+    E_pa: float = param(ge=MIN_E_PA, le=MAX_E_PA, doc="Young's modulus, Pa")
+    I_m4: float = param(gt=0.0, le=MAX_I_M4, doc="second moment of area, m^4")
+    mass_per_m_kg: float = param(gt=0.0, le=MAX_MASS_PER_M_KG, doc="mass per unit length, kg/m")
     continuous: bool = param(False, doc="continuous beam over the intermediate supports")
-    elements_per_span: int = param(40, ge=1, doc="Hermitian beam elements per span")
+    elements_per_span: int = param(40, ge=1, le=MAX_ELEMENTS_PER_SPAN, doc="Hermitian beam elements per span")
     damping_ratio: float | None = param(None, ge=0.0, lt=1.0,
                                         doc="Rayleigh ratio on modes 1 and 2; omit for the EN 1991-2 minimum")
     bridge_type: Literal["steel_composite", "prestressed_concrete", "filler_beam_reinforced_concrete"] = param(
         "prestressed_concrete", doc="bridge type for the EN 1991-2 minimum damping")
-    support_stiffness_n_per_m: float | None = param(None, gt=0.0,
+    support_stiffness_n_per_m: float | None = param(None, gt=0.0, le=MAX_STIFFNESS_N_PER_M,
                                                     doc="vertical support springs; omit for rigid supports")
     support_damage: tuple[float, ...] = param((), ge=0.0, lt=1.0,
                                               doc="per-support stiffness loss in [0, 1), one per support")
     damage: tuple[DamageZone, ...] = param(())
     bridge_id: str = param("B1", doc="identifier used in topics", ident="id")
-    chainage_m: float = param(0.0, doc="bridge start along the line, m")
-    temperature_coefficient_per_c: float = param(0.0, doc="relative change of E per °C (e.g. -0.003)")
-    reference_temperature_c: float = param(20.0, doc="temperature at which E = E_pa, °C")
-    modes: int | None = param(None, ge=1, doc="modal reduction to the first N modes; omit for full FE")
+    chainage_m: float = param(0.0, ge=-MAX_CHAINAGE_M, le=MAX_CHAINAGE_M, doc="bridge start along the line, m")
+    temperature_coefficient_per_c: float = param(0.0, ge=-MAX_TEMPERATURE_COEFFICIENT_PER_C,
+                                                 le=MAX_TEMPERATURE_COEFFICIENT_PER_C,
+                                                 doc="relative change of E per °C (e.g. -0.003)")
+    reference_temperature_c: float = param(20.0, ge=MIN_TEMPERATURE_C, le=MAX_TEMPERATURE_C,
+                                           doc="temperature at which E = E_pa, °C")
+    modes: int | None = param(None, ge=1, le=MAX_MODES, doc="modal reduction to the first N modes; omit for full FE")
     published: PublishedBridge = param(default_factory=PublishedBridge,
                                        doc="the bridge as BridgeInfo publishes it ([bridge.published])")
 
@@ -121,6 +181,9 @@ class BridgeConfig:
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if not self.spans_m:
             err("spans_m", "needs at least one span")
+        if len(self.spans_m) * self.elements_per_span > MAX_ELEMENTS:
+            err("elements_per_span", f"{len(self.spans_m)} span(s) × {self.elements_per_span} elements exceeds "
+                f"{MAX_ELEMENTS} elements")
         for i, z in enumerate(self.damage):
             if z.x_end_m > self.length_m + 1e-9:
                 err(f"damage[{i}].x_end_m", f"must be <= the bridge length {self.length_m} m, got {z.x_end_m}")
@@ -139,25 +202,31 @@ class VehicleConfig:
     """One vehicle. Which keys are needed depends on ``model`` (see docs/configs.md)."""
 
     model: VehicleModel
-    mass_kg: float = param(gt=0.0, doc="moving force / sprung mass / body mass, kg")
-    x0_m: float = param(0.0, doc="first axle's position at t = 0 from the bridge start, m (negative: approach)")
-    stiffness_n_per_m: float | None = param(None, gt=0.0, doc="suspension stiffness, N/m")
-    damping_ns_per_m: float | None = param(None, ge=0.0, doc="suspension damping, N·s/m")
-    axle_mass_kg: float | None = param(None, gt=0.0, doc="unsprung mass per axle, kg")
-    tyre_stiffness_n_per_m: float | None = param(None, gt=0.0, doc="quarter car / two-axle tyre stiffness, N/m")
-    tyre_damping_ns_per_m: float | None = param(None, ge=0.0, doc="tyre damping, N·s/m")
-    pitch_inertia_kgm2: float | None = param(None, gt=0.0, doc="body pitch inertia, kg·m^2")
-    axle_spacing_m: float | None = param(None, gt=0.0, doc="two-axle: distance between axles, m")
+    mass_kg: float = param(gt=0.0, le=MAX_MASS_KG, doc="moving force / sprung mass / body mass, kg")
+    x0_m: float = param(0.0, ge=-MAX_LENGTH_M, le=MAX_LENGTH_M,
+                        doc="first axle's position at t = 0 from the bridge start, m (negative: approach)")
+    stiffness_n_per_m: float | None = param(None, gt=0.0, le=MAX_STIFFNESS_N_PER_M, doc="suspension stiffness, N/m")
+    damping_ns_per_m: float | None = param(None, ge=0.0, le=MAX_DAMPING_NS_PER_M, doc="suspension damping, N·s/m")
+    axle_mass_kg: float | None = param(None, gt=0.0, le=MAX_MASS_KG, doc="unsprung mass per axle, kg")
+    tyre_stiffness_n_per_m: float | None = param(None, gt=0.0, le=MAX_STIFFNESS_N_PER_M,
+                                                 doc="quarter car / two-axle tyre stiffness, N/m")
+    tyre_damping_ns_per_m: float | None = param(None, ge=0.0, le=MAX_DAMPING_NS_PER_M, doc="tyre damping, N·s/m")
+    pitch_inertia_kgm2: float | None = param(None, gt=0.0, le=MAX_INERTIA_KGM2, doc="body pitch inertia, kg·m^2")
+    axle_spacing_m: float | None = param(None, gt=0.0, le=MAX_VEHICLE_LENGTH_M,
+                                         doc="two-axle: distance between axles, m")
     # railcar_10dof
-    bogie_mass_kg: float | None = param(None, gt=0.0)
-    bogie_pitch_inertia_kgm2: float | None = param(None, gt=0.0)
-    wheelset_mass_kg: float | None = param(None, gt=0.0)
-    primary_stiffness_n_per_m: float | None = param(None, gt=0.0, doc="per axle box pair (per wheelset)")
-    primary_damping_ns_per_m: float | None = param(None, ge=0.0)
-    secondary_stiffness_n_per_m: float | None = param(None, gt=0.0, doc="per bogie")
-    secondary_damping_ns_per_m: float | None = param(None, ge=0.0)
-    bogie_spacing_m: float | None = param(None, gt=0.0, doc="distance between bogie centres, m")
-    wheelbase_m: float | None = param(None, gt=0.0, doc="distance between a bogie's axles, m")
+    bogie_mass_kg: float | None = param(None, gt=0.0, le=MAX_MASS_KG)
+    bogie_pitch_inertia_kgm2: float | None = param(None, gt=0.0, le=MAX_INERTIA_KGM2)
+    wheelset_mass_kg: float | None = param(None, gt=0.0, le=MAX_MASS_KG)
+    primary_stiffness_n_per_m: float | None = param(None, gt=0.0, le=MAX_STIFFNESS_N_PER_M,
+                                                    doc="per axle box pair (per wheelset)")
+    primary_damping_ns_per_m: float | None = param(None, ge=0.0, le=MAX_DAMPING_NS_PER_M)
+    secondary_stiffness_n_per_m: float | None = param(None, gt=0.0, le=MAX_STIFFNESS_N_PER_M, doc="per bogie")
+    secondary_damping_ns_per_m: float | None = param(None, ge=0.0, le=MAX_DAMPING_NS_PER_M)
+    bogie_spacing_m: float | None = param(None, gt=0.0, le=MAX_VEHICLE_LENGTH_M,
+                                          doc="distance between bogie centres, m")
+    wheelbase_m: float | None = param(None, gt=0.0, le=MAX_VEHICLE_LENGTH_M,
+                                      doc="distance between a bogie's axles, m")
     instrumented: bool = param(True, doc="carries sensors and appears in TrainInfo with its parameters")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
@@ -179,10 +248,12 @@ class VehicleConfig:
 class MotionConfig:
     """Train motion: constant speed or constant acceleration."""
 
-    speed_mps: float = param(gt=0.0, doc="speed at t = 0, m/s")
-    acceleration_mps2: float = param(0.0, doc="constant acceleration, m/s^2")
-    x0_m: float | None = param(None, doc="train presets: first axle at t = 0 from the bridge start, m; "
-                                           "default -track.approach_m")
+    speed_mps: float = param(ge=MIN_SPEED_MPS, le=MAX_SPEED_MPS, doc="speed at t = 0, m/s")
+    acceleration_mps2: float = param(0.0, ge=-MAX_ACCELERATION_MPS2, le=MAX_ACCELERATION_MPS2,
+                                     doc="constant acceleration, m/s^2")
+    x0_m: float | None = param(None, ge=-MAX_LENGTH_M, le=MAX_LENGTH_M,
+                               doc="train presets: first axle at t = 0 from the bridge start, m; "
+                                   "default -track.approach_m")
 
 
 @dataclass(frozen=True)
@@ -194,9 +265,10 @@ class TrackConfig:
     track_class: str = param("A", doc="ISO 8608 class A–H or FRA class 1–6")
     seed: int = param(1, ge=0)
     file: str | None = param(None, doc="profile = 'file': CSV with columns x_m, z_m")
-    approach_m: float = param(50.0, ge=0.0, doc="rigid approach track before the bridge, m")
-    exit_m: float = param(20.0, ge=0.0, doc="rigid exit track after the bridge, m")
-    abutment_transition_m: float = param(1.0, ge=0.0, doc="spring supports: the track beyond an abutment follows "
+    approach_m: float = param(50.0, ge=0.0, le=MAX_LENGTH_M, doc="rigid approach track before the bridge, m")
+    exit_m: float = param(20.0, ge=0.0, le=MAX_LENGTH_M, doc="rigid exit track after the bridge, m")
+    abutment_transition_m: float = param(1.0, ge=0.0, le=MAX_SPAN_M,
+                                         doc="spring supports: the track beyond an abutment follows "
                                          "the bridge end's settlement over this length (smoothstep); at piers of "
                                          "spans in series the rail blends the two bearings' settlements over it, m")
 
@@ -213,10 +285,13 @@ class TrackConfig:
 class SolverConfig:
     """Time integration."""
 
-    dt_s: float | None = param(None, gt=0.0, doc="integration step, s; default from the highest mode kept and the "
-                                                 "band phase-drift rule")
-    t_end_s: float | None = param(None, gt=0.0, doc="end time, s; default: last axle off + free vibration")
-    free_vibration_s: float = param(1.0, ge=0.0, doc="free vibration window after the last axle leaves, s")
+    dt_s: float | None = param(None, ge=MIN_DT_S, le=MAX_DT_S,
+                               doc="integration step, s; default from the highest mode kept and the "
+                                   "band phase-drift rule")
+    t_end_s: float | None = param(None, gt=0.0, le=MAX_DURATION_S,
+                                  doc="end time, s; default: last axle off + free vibration")
+    free_vibration_s: float = param(1.0, ge=0.0, le=MAX_DURATION_S,
+                                    doc="free vibration window after the last axle leaves, s")
     method: Literal["newmark", "hht"] = param("newmark")
     hht_alpha: float = param(-0.05, ge=-1.0 / 3.0, le=0.0, doc="HHT-α parameter in [-1/3, 0]")
 
@@ -228,13 +303,14 @@ class SensorConfig:
     name: str
     on: Literal["bridge", "vehicle"]
     quantity: Literal["displacement", "acceleration", "rotation", "contact_force", "temperature"]
-    fs_hz: float = param(gt=0.0, doc="output sampling rate, Hz")
-    x_m: float | None = param(None, ge=0.0, doc="bridge sensors: position from the bridge start, m")
-    vehicle: int = param(0, ge=0, doc="vehicle sensors: index in the train")
+    fs_hz: float = param(ge=MIN_FS_HZ, le=MAX_FS_HZ, doc="output sampling rate, Hz")
+    x_m: float | None = param(None, ge=0.0, le=MAX_LENGTH_M, doc="bridge sensors: position from the bridge start, m")
+    vehicle: int = param(0, ge=0, le=MAX_VEHICLES, doc="vehicle sensors: index in the train")
     dof: str | None = param(None, doc="vehicle sensors: body | body_pitch | bogie1 | bogie2 | bogie1_pitch | "
                                       "bogie2_pitch | axle1, axle2, … (the model's DOF or axle)")
-    snr_db: float | None = param(None, doc="noise as a signal-to-noise ratio, dB")
-    noise_std: float | None = param(None, ge=0.0, doc="noise as an absolute standard deviation, in the unit")
+    snr_db: float | None = param(None, ge=MIN_SNR_DB, le=MAX_SNR_DB, doc="noise as a signal-to-noise ratio, dB")
+    noise_std: float | None = param(None, ge=0.0, le=MAX_NOISE_STD,
+                                    doc="noise as an absolute standard deviation, in the unit")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if not self.name or "/" in self.name or "*" in self.name:
@@ -262,15 +338,16 @@ class SensorConfig:
 class PassesConfig:
     """Operational variability across repeated passes."""
 
-    count: int = param(1, ge=1)
-    speed_spread_mps: float = param(0.0, ge=0.0, doc="standard deviation of speed across passes, m/s")
+    count: int = param(1, ge=1, le=MAX_PASSES, doc="number of passes")
+    speed_spread_mps: float = param(0.0, ge=0.0, le=MAX_SPEED_MPS, doc="standard deviation of speed across passes, m/s")
     mass_spread: float = param(0.0, ge=0.0, lt=1.0, doc="relative standard deviation of vehicle mass")
-    temperature_c: float = param(20.0, doc="mean bridge temperature, °C")
-    temperature_spread_c: float = param(0.0, ge=0.0, doc="standard deviation of temperature, °C")
+    temperature_c: float = param(20.0, ge=MIN_TEMPERATURE_C, le=MAX_TEMPERATURE_C, doc="mean bridge temperature, °C")
+    temperature_spread_c: float = param(0.0, ge=0.0, le=MAX_TEMPERATURE_C - MIN_TEMPERATURE_C,
+                                        doc="standard deviation of temperature, °C")
     seed: int = param(0, ge=0)
     start: str | None = param(None, doc="absolute start of the first pass, ISO 8601 with a UTC offset "
                                         "(2026-12-18T06:00:00Z); omit: t = 0")
-    gap_s: float = param(5.0, ge=0.0, doc="pause between the end of a pass and the start of the next, s")
+    gap_s: float = param(5.0, ge=0.0, le=MAX_GAP_S, doc="pause between the end of a pass and the start of the next, s")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if self.start is not None:

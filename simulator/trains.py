@@ -26,7 +26,14 @@ from pathlib import Path
 import numpy as np
 
 from shm.config import ConfigError, bind, load_toml, param
-from simulator.scenario import Scenario, VehicleConfig
+from simulator.scenario import (
+    MAX_DAMPING_NS_PER_M,
+    MAX_STIFFNESS_N_PER_M,
+    MAX_VEHICLE_LENGTH_M,
+    MAX_VEHICLES,
+    Scenario,
+    VehicleConfig,
+)
 from simulator.vehicles.models import GRAVITY_MPS2, VehicleModel, build_vehicle
 
 __all__ = ["PlacedVehicle", "TrainPreset", "load_train", "place_vehicles", "resolve_train_path"]
@@ -39,11 +46,14 @@ class TrainPreset:
     name: str = param("", doc="human-readable name")
     hslm: str | None = param(None, doc="HSLM Universal Train A1…A10 as moving forces")
     vehicles: tuple[VehicleConfig, ...] = ()
-    axle_gap_m: float = param(5.0, gt=0.0, doc="last axle of one vehicle to the first axle of the next, m")
-    axle_gaps_m: tuple[float, ...] = param((), gt=0.0, doc="per-gap values, overriding axle_gap_m")
-    repeat: int = param(1, ge=1, doc="repeat the vehicle sequence this many times")
-    coupler_stiffness_n_per_m: float = param(0.0, ge=0.0, doc="vertical coupler between consecutive bodies, N/m")
-    coupler_damping_ns_per_m: float = param(0.0, ge=0.0, doc="coupler damping, N·s/m")
+    axle_gap_m: float = param(5.0, gt=0.0, le=MAX_VEHICLE_LENGTH_M,
+                              doc="last axle of one vehicle to the first axle of the next, m")
+    axle_gaps_m: tuple[float, ...] = param((), gt=0.0, le=MAX_VEHICLE_LENGTH_M,
+                                           doc="per-gap values, overriding axle_gap_m")
+    repeat: int = param(1, ge=1, le=MAX_VEHICLES, doc="repeat the vehicle sequence this many times")
+    coupler_stiffness_n_per_m: float = param(0.0, ge=0.0, le=MAX_STIFFNESS_N_PER_M,
+                                             doc="vertical coupler between consecutive bodies, N/m")
+    coupler_damping_ns_per_m: float = param(0.0, ge=0.0, le=MAX_DAMPING_NS_PER_M, doc="coupler damping, N·s/m")
 
     def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
         if (self.hslm is None) == (not self.vehicles):

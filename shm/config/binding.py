@@ -95,17 +95,22 @@ def _type_name(value: Any) -> str:
             dict: "table"}.get(type(value), type(value).__name__)
 
 
+def _num(x: float) -> str:
+    """A limit as a user reads it: ``1e+13``, not ``10000000000000.0``."""
+    return f"{x:g}" if isinstance(x, float) and abs(x) >= 1e6 else str(x)
+
+
 def _check_limits(value: float, meta: typing.Mapping[str, Any], fail: Callable[[str], None]) -> None:
     if isinstance(value, float) and not math.isfinite(value):
         fail(f"must be finite, got {value}")
     if meta.get("gt") is not None and not value > meta["gt"]:
-        fail(f"must be > {meta['gt']}, got {value}")
+        fail(f"must be > {_num(meta['gt'])}, got {value}")
     if meta.get("ge") is not None and not value >= meta["ge"]:
-        fail(f"must be >= {meta['ge']}, got {value}")
+        fail(f"must be >= {_num(meta['ge'])}, got {value}")
     if meta.get("lt") is not None and not value < meta["lt"]:
-        fail(f"must be < {meta['lt']}, got {value}")
+        fail(f"must be < {_num(meta['lt'])}, got {value}")
     if meta.get("le") is not None and not value <= meta["le"]:
-        fail(f"must be <= {meta['le']}, got {value}")
+        fail(f"must be <= {_num(meta['le'])}, got {value}")
 
 
 def _convert(value: Any, tp: Any, key: str, file: str, meta: typing.Mapping[str, Any]) -> Any:

@@ -57,8 +57,8 @@ def test_valid_scenario_binds_to_frozen_dataclasses(tmp_path: Path) -> None:
     [
         ("E_pa = 3.5e10", "E_pa = 3.5e10\nE_mpa = 1.0", "bridge.E_mpa", "unknown key"),
         ("E_pa = 3.5e10", 'E_pa = "stiff"', "bridge.E_pa", "expected a number"),
-        ("spans_m = [25.0]", "spans_m = [-25.0]", "bridge.spans_m[0]", "must be > 0"),
-        ("fs_hz = 1000.0", "fs_hz = 0.0", "sensors[0].fs_hz", "must be > 0"),
+        ("spans_m = [25.0]", "spans_m = [-25.0]", "bridge.spans_m[0]", "must be >= 0.5"),
+        ("fs_hz = 1000.0", "fs_hz = 0.0", "sensors[0].fs_hz", "must be >= 0.001"),
         ("x_m = 12.5", "x_m = 30.0", "sensors[0].x_m", "off the bridge"),
         ('class = "A"', 'class = "Z"', "track.class", "A–H"),
         ('class = "A"', "class = true", "track.class", "expected a string"),

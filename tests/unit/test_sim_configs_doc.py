@@ -48,3 +48,30 @@ def test_every_key_is_documented_under_its_table(heading: str, repo_root: Path) 
 def test_measurement_has_a_table_per_sub_table(repo_root: Path) -> None:
     subs = {f"[measurement.{f.name}]" for f in dataclasses.fields(mc.MeasurementConfig)}
     assert subs <= set(_documented(repo_root))
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def bounds_table() -> str:
+    """The "Plausible bounds" table of docs/configs.md, generated from the ``param`` limits of every field."""
+    rows = ["| table | key | range |", "|---|---|---|"]
+    for heading, cls in TABLES.items():
+        for f in dataclasses.fields(cls):
+            m = f.metadata
+            if all(m.get(k) is None for k in ("gt", "ge", "lt", "le")):
+                continue
+            lo = f"({_fmt(m['gt'])}" if m.get("gt") is not None else (
+                f"[{_fmt(m['ge'])}" if m.get("ge") is not None else "(−∞")
+            hi = f"{_fmt(m['lt'])})" if m.get("lt") is not None else (
+                f"{_fmt(m['le'])}]" if m.get("le") is not None else "∞)")
+            rows.append(f"| {heading} | `{TOML_NAMES.get(f.name, f.name)}` | {lo}, {hi} |")
+    return "\n".join(rows) + "\n"
+
+
+def test_plausible_bounds_table_is_the_code(repo_root: Path) -> None:
+    # generator and check in one: on failure, paste the printed table under "## Plausible bounds"
+    text = (repo_root / "docs" / "configs.md").read_text()
+    table = bounds_table()
+    assert table in text, "docs/configs.md: the Plausible bounds table differs from the code; expected:\n" + table

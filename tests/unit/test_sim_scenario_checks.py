@@ -216,9 +216,9 @@ def test_negative_contact_force_warns(tmp_path: Path) -> None:
 
 
 def test_temperature_that_makes_e_negative(tmp_path: Path) -> None:
-    # E(T) = E_pa (1 + κ (T − T_ref)) = E_pa (1 − 0.01 · 120) < 0
-    text = BRIDGE.replace("damping_ratio", "temperature_coefficient_per_c = -0.01\ndamping_ratio") + SPRUNG + \
-        "[passes]\ntemperature_c = 140.0\n"
+    # E(T) = E_pa (1 + κ (T − T_ref)) = E_pa (1 − 0.02 · 70) < 0
+    text = BRIDGE.replace("damping_ratio", "temperature_coefficient_per_c = -0.02\ndamping_ratio") + SPRUNG + \
+        "[passes]\ntemperature_c = 90.0\n"
     with pytest.raises(ConfigError, match="must be > 0") as exc:
         load_scenario(_write(tmp_path, text))
     assert exc.value.key == "bridge.temperature_coefficient_per_c"
