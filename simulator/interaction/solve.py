@@ -14,7 +14,7 @@ first step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Literal
 
@@ -32,7 +32,8 @@ from simulator.integrators import Integrator, newmark
 from simulator.interaction.kernel import march_fe, march_modal
 from simulator.interaction.vehicle_set import VehicleSet
 
-__all__ = ["BridgePoint", "Formulation", "Response", "SolverInput", "solve"]
+__all__ = ["BridgePoint", "Formulation", "MarchState", "Marcher", "Response", "SolverInput", "initial_state", "march",
+           "prepare", "solve"]
 
 Formulation = Literal["fe", "modal"]
 PointQuantity = Literal["displacement", "velocity", "acceleration", "rotation"]
@@ -215,6 +216,238 @@ def _contact_rates(vs: VehicleSet, u0: NDArray, cidx: NDArray, cval1: NDArray, c
     return qd, qdd
 
 
+@dataclass(frozen=True)
+class Marcher:
+    """What stays fixed over a pass: operators, factorisations and output rows (made once by :func:`prepare`).
+
+    ``bridge_ops`` holds, for ``"fe"``, the band-stored ``M`` and ``K``, the Cholesky sweeps of ``K̂``, ``G = K̂⁻¹``
+    and its non-zero column ranges; for ``"modal"``, ``Φ``, ``ω²`` and the modal damping. ``point_rows`` holds
+    the output rows of ``points`` (FE interpolation rows, or their projection on the modes) and their kinds.
+    """
+
+    bridge: Bridge
+    vehicles: VehicleSet
+    formulation: Formulation
+    integrator: Integrator
+    dt_s: float
+    energy: bool
+    abutment_transition_m: float
+    vehicle_ops: tuple[NDArray, ...]
+    bridge_ops: tuple[object, ...]
+    point_rows: tuple[NDArray, ...]
+
+
+@dataclass(frozen=True)
+class MarchState:
+    """State carried from one block of steps to the next.
+
+    Attributes
+    ----------
+    steps_out
+        Steps output so far (0: nothing marched yet, the state is the start of the pass).
+    bridge
+        Bridge displacement, velocity and acceleration: FE DOFs (m, rad and their rates) or modal coordinates.
+    q, qd, qdd
+        Vehicle DOF displacements, velocities and accelerations.
+    lam
+        Contact forces of the last step (Lagrange multipliers), N.
+    last_rows
+        The last step's kernel rows (contact and force interpolation rows, track terms, speed), prepended to
+        the next block: the HHT-α terms of a step read the previous step's rows. ``None`` before the first block.
+    """
+
+    steps_out: int
+    bridge: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
+    qdd: NDArray[np.float64]
+    lam: NDArray[np.float64]
+    last_rows: tuple[NDArray, ...] | None = None
+
+
+def prepare(
+    bridge: Bridge,
+    vehicles: VehicleSet,
+    *,
+    dt_s: float,
+    points: tuple[BridgePoint, ...] = (),
+    formulation: Formulation = "fe",
+    n_modes: int | None = None,
+    integrator: Integrator | None = None,
+    energy: bool = False,
+    abutment_transition_m: float = 0.0,
+) -> Marcher:
+    """Operators for marching ``vehicles`` over ``bridge`` in blocks (:func:`initial_state`, :func:`march`).
+
+    Parameters as in :func:`solve`; ``dt_s`` is the integration step, s, and ``abutment_transition_m`` the
+    rail transition beyond an abutment on a spring (:attr:`SolverInput.abutment_transition_m`).
+    """
+    integ = integrator or newmark()
+    c0, c1 = integ.c0(dt_s), integ.c1(dt_s)
+    Kv_hat = c0 * vehicles.M + (1 + integ.alpha) * (c1 * vehicles.C + vehicles.K)
+    Hv = np.ascontiguousarray(np.linalg.inv(Kv_hat)) if vehicles.n_dof else np.zeros((0, 0))
+    vops = (np.ascontiguousarray(vehicles.M), np.ascontiguousarray(vehicles.C), np.ascontiguousarray(vehicles.K),
+            Hv, np.ascontiguousarray(vehicles.gravity_n))
+    pidx = np.zeros((len(points), 4), dtype=np.int64)
+    pval = np.zeros((len(points), 4))
+    pkind = np.zeros(len(points), dtype=np.int64)
+    for i, (x, q) in enumerate(points):
+        kind, deriv = _KIND[q]
+        ii, vv = bridge.model.rows(np.array([x]), deriv)
+        pidx[i], pval[i], pkind[i] = ii[0], vv[0], kind
+    bops: tuple[object, ...]
+    if formulation == "fe":
+        bops = _fe_operators(bridge, float(dt_s), integ)
+        rows: tuple[NDArray, ...] = (pidx, pval, pkind)
+    elif formulation == "modal":
+        k = n_modes or bridge.config.modes or bridge.modes.omega_rad_s.size
+        Phi, om = _modal_basis(bridge, k)
+        om2 = om**2
+        bops = (Phi, np.ascontiguousarray(om2), np.ascontiguousarray(bridge.rayleigh_a + bridge.rayleigh_b * om2))
+        srow = np.zeros((len(points), k))
+        for i in range(len(points)):
+            srow[i] = pval[i] @ Phi[pidx[i]]
+        rows = (srow, pkind)
+    else:
+        raise ValueError(f"formulation={formulation!r} must be 'fe' or 'modal'")
+    return Marcher(bridge=bridge, vehicles=vehicles, formulation=formulation, integrator=integ, dt_s=float(dt_s),
+                   energy=energy, abutment_transition_m=abutment_transition_m, vehicle_ops=vops, bridge_ops=bops,
+                   point_rows=rows)
+
+
+def _kernel_rows(mr: Marcher, inp: SolverInput) -> tuple[NDArray, ...]:
+    """The kernel's per-step arrays for the steps of ``inp``:
+    ``(cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval)``, one row per step."""
+    if inp.speed_mps is None:
+        raise ValueError("marching in blocks needs SolverInput.speed_mps (solve() differentiates x_lead_m)")
+    vs = mr.vehicles
+    x_lead = np.ascontiguousarray(inp.x_lead_m, dtype=float)
+    nt = x_lead.size
+    shape = (nt, vs.axle_offsets_m.size)
+    z = np.zeros(shape) if inp.track_z_m is None else np.asarray(inp.track_z_m, dtype=float)
+    zs = np.zeros(shape) if inp.track_slope is None else np.asarray(inp.track_slope, dtype=float)
+    zc = np.zeros(shape) if inp.track_curvature_1_m is None else np.asarray(inp.track_curvature_1_m, float)
+    cx = x_lead[:, None] - vs.contact_offsets_m[None, :]
+    fx = x_lead[:, None] - vs.force_offsets_m[None, :]
+    cidx, (cval, cval1, cval2) = _rows(mr.bridge, cx, (0, 1, 2), mr.abutment_transition_m)
+    xd = np.broadcast_to(np.asarray(inp.speed_mps, dtype=float), (nt,)).copy()
+    xdd = np.broadcast_to(np.asarray(inp.acceleration_mps2, dtype=float), (nt,)).copy()
+    ca = vs.contact_axles
+    hd = np.ascontiguousarray(xd[:, None] * zs[:, ca])
+    hdd = np.ascontiguousarray(xd[:, None] ** 2 * zc[:, ca] + xdd[:, None] * zs[:, ca])
+    fidx, (fval,) = _rows(mr.bridge, fx, (0,), mr.abutment_transition_m)
+    h = np.ascontiguousarray(z[:, ca]) if ca.size else np.zeros((nt, 0))
+    return cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval
+
+
+def _first(inp: SolverInput) -> SolverInput:
+    """The first step of ``inp``."""
+    def head(a: NDArray | float | None) -> NDArray | float | None:
+        return a[:1] if isinstance(a, np.ndarray) and a.ndim else a
+
+    return SolverInput(x_lead_m=np.asarray(inp.x_lead_m, dtype=float)[:1], dt_s=inp.dt_s,
+                       track_z_m=head(inp.track_z_m), track_slope=head(inp.track_slope),  # type: ignore[arg-type]
+                       track_curvature_1_m=head(inp.track_curvature_1_m),  # type: ignore[arg-type]
+                       speed_mps=head(inp.speed_mps), acceleration_mps2=head(inp.acceleration_mps2),  # type: ignore[arg-type]
+                       abutment_transition_m=inp.abutment_transition_m)
+
+
+def initial_state(mr: Marcher, inp: SolverInput, *, initial_u: NDArray[np.float64] | None = None) -> MarchState:
+    """The state at the first step of ``inp``: static equilibrium of the vehicles on the deflected bridge and the
+    track, or ``initial_u`` released from rest (bridge-only runs, see :func:`solve`)."""
+    vs = mr.vehicles
+    cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval = _kernel_rows(mr, _first(inp))
+    n = mr.bridge.model.n_dof
+    nc = vs.contact_dofs.size
+    if initial_u is not None and nc:
+        raise ValueError("initial_u is for bridge-only runs (no contacts)")
+    cN = _sparse_rows(cidx[0], cval[0], n)
+    fN = _sparse_rows(fidx[0], fval[0], n)
+    if mr.formulation == "fe":
+        if initial_u is not None:
+            u0, q0, lam0 = np.array(initial_u, dtype=float), np.zeros(vs.n_dof), np.zeros(0)
+            a0 = spla.spsolve(mr.bridge.model.M.tocsc(), -(mr.bridge.model.K @ u0))
+        else:
+            u0, q0, lam0 = _static_fe(mr.bridge, vs, cN, fN, h[0])
+            a0 = np.zeros(n)
+        b0 = (u0, np.zeros(n), np.asarray(a0, dtype=float))
+        u_phys = u0
+    else:
+        Phi, om2, _ = mr.bridge_ops
+        assert isinstance(Phi, np.ndarray) and isinstance(om2, np.ndarray)
+        k = om2.size
+        if initial_u is not None:
+            eta0 = Phi.T @ (mr.bridge.model.M @ np.asarray(initial_u, dtype=float))
+            q0, lam0 = np.zeros(vs.n_dof), np.zeros(0)
+            a0 = -om2 * eta0
+        else:
+            eta0, q0, lam0 = _static_modal(om2, vs, cN @ Phi, fN @ Phi, h[0])
+            a0 = np.zeros(k)
+        b0 = (eta0, np.zeros(k), a0)
+        u_phys = Phi @ eta0
+    qd0, qdd0 = _contact_rates(vs, u_phys, cidx, cval1, cval2, xd, xdd, hd, hdd)
+    return MarchState(steps_out=0, bridge=b0, q=q0, qd=qd0, qdd=qdd0, lam=lam0)
+
+
+def march(mr: Marcher, inp: SolverInput, state: MarchState) -> tuple[Response, MarchState]:
+    """March the steps of ``inp`` on from ``state``: ``response, state = march(marcher, inp, state)``.
+
+    The first call (``state`` from :func:`initial_state`) outputs the start state as its first sample and steps
+    the remaining rows of ``inp``; every later call steps all rows of ``inp``, which continue the previous ones
+    on the same grid. The concatenated responses equal one :func:`solve` over all the steps, bit for bit.
+    ``state`` is not modified; ``inp.speed_mps`` must be given.
+
+    Returns
+    -------
+    Response
+        The block's outputs, ``t_s`` counted from the start of the pass.
+    MarchState
+        The state after the block's last step.
+    """
+    if float(inp.dt_s) != mr.dt_s:
+        raise ValueError(f"inp.dt_s={inp.dt_s} differs from the prepared dt_s={mr.dt_s}")
+    vs = mr.vehicles
+    rows = _kernel_rows(mr, inp)
+    nb = rows[0].shape[0]
+    if state.last_rows is None:
+        t_first, krows = 0, rows
+    else:
+        t_first = 1
+        krows = tuple(np.ascontiguousarray(np.concatenate([a, b])) for a, b in zip(state.last_rows, rows, strict=True))
+    cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval = krows
+    b0, b1, b2 = (x.copy() for x in state.bridge)
+    q, qd, qdd, lam = state.q.copy(), state.qd.copy(), state.qdd.copy(), state.lam.copy()
+    integ = mr.integrator
+    args_v = (*mr.vehicle_ops, vs.contact_dofs, cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval,
+              np.ascontiguousarray(vs.force_loads_n))
+    tail = (b0, b1, b2, q, qd, qdd, lam, mr.dt_s, integ.beta, integ.gamma, integ.alpha, mr.energy)
+    if mr.formulation == "fe":
+        Mb, Kb, sw, G, glo, ghi = mr.bridge_ops
+        assert isinstance(sw, PairSweeps)
+        out = march_fe(Mb, Kb, sw.rows_fwd, sw.pairs_fwd, sw.rows_bwd, sw.pairs_bwd, G, glo,  # type: ignore[call-arg]
+                       ghi, mr.bridge.rayleigh_a, mr.bridge.rayleigh_b, *args_v, *mr.point_rows, *tail)
+    else:
+        out = march_modal(*mr.bridge_ops, *args_v, *mr.point_rows, *tail)  # type: ignore[call-arg]
+    # the kernel outputs every row, the prepended one too (a copy of the previous block's last output; the kernel
+    # steps nothing at its row 0): dropped, so the compiled kernel is the one-shot's and the blocks match it bit
+    # for bit
+    bout, qh, qddh, lamh, en = (a[t_first:] for a in out)
+    no = nb
+    na = vs.axle_offsets_m.size
+    cf = np.zeros((no, na))
+    if vs.contact_dofs.size:
+        cf[:, vs.contact_axles] = lamh
+    if vs.force_axles.size:
+        cf[:, vs.force_axles] = vs.force_loads_n[None, :]
+    t = ((state.steps_out + np.arange(no)) * mr.dt_s).astype(np.float64)
+    x_lead = np.asarray(inp.x_lead_m, dtype=float)
+    axle_x = x_lead[:, None] - vs.axle_offsets_m[None, :]
+    resp = Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en)
+    last = tuple(np.ascontiguousarray(a[-1:]) for a in rows) if nb else state.last_rows
+    return resp, MarchState(steps_out=state.steps_out + no, bridge=(b0, b1, b2), q=q, qd=qd, qdd=qdd, lam=lam,
+                            last_rows=last)
+
+
 def solve(
     bridge: Bridge,
     vehicles: VehicleSet,
@@ -227,7 +460,7 @@ def solve(
     energy: bool = False,
     initial_u: NDArray[np.float64] | None = None,
 ) -> Response:
-    """March the coupled problem over the steps of ``inp``.
+    """March the coupled problem over the steps of ``inp`` (one :func:`march` of all of them).
 
     Parameters
     ----------
@@ -248,93 +481,16 @@ def solve(
         Also return the mechanical energy at every step (slower).
     initial_u
         Bridge-only runs: initial FE displacement (released from rest); default static equilibrium.
+
+    Notes
+    -----
+    A long run need not hold every step: :func:`prepare`, :func:`initial_state` and :func:`march` advance the
+    same equations block by block with the state carried between blocks.
     """
-    integ = integrator or newmark()
-    x_lead = np.ascontiguousarray(inp.x_lead_m, dtype=float)
-    nt = x_lead.size
-    axle_x = x_lead[:, None] - vehicles.axle_offsets_m[None, :]
-    z = np.zeros_like(axle_x) if inp.track_z_m is None else np.asarray(inp.track_z_m, dtype=float)
-    cx = x_lead[:, None] - vehicles.contact_offsets_m[None, :]
-    fx = x_lead[:, None] - vehicles.force_offsets_m[None, :]
-    cidx, (cval, cval1, cval2) = _rows(bridge, cx, (0, 1, 2), inp.abutment_transition_m)
+    mr = prepare(bridge, vehicles, dt_s=inp.dt_s, points=points, formulation=formulation, n_modes=n_modes,
+                 integrator=integrator, energy=energy, abutment_transition_m=inp.abutment_transition_m)
     if inp.speed_mps is None:
-        xd = np.gradient(x_lead, inp.dt_s) if nt > 1 else np.zeros(nt)
-    else:
-        xd = np.broadcast_to(np.asarray(inp.speed_mps, dtype=float), (nt,)).copy()
-    xdd = np.broadcast_to(np.asarray(inp.acceleration_mps2, dtype=float), (nt,)).copy()
-    zs = np.zeros_like(axle_x) if inp.track_slope is None else np.asarray(inp.track_slope, dtype=float)
-    zc = np.zeros_like(axle_x) if inp.track_curvature_1_m is None else np.asarray(inp.track_curvature_1_m, float)
-    ca = vehicles.contact_axles
-    hd = np.ascontiguousarray(xd[:, None] * zs[:, ca])
-    hdd = np.ascontiguousarray(xd[:, None] ** 2 * zc[:, ca] + xdd[:, None] * zs[:, ca])
-    fidx, (fval,) = _rows(bridge, fx, (0,), inp.abutment_transition_m)
-    h = np.ascontiguousarray(z[:, vehicles.contact_axles]) if vehicles.contact_axles.size else np.zeros((nt, 0))
-    n = bridge.model.n_dof
-    nc = vehicles.contact_dofs.size
-    pidx = np.zeros((len(points), 4), dtype=np.int64)
-    pval = np.zeros((len(points), 4))
-    pkind = np.zeros(len(points), dtype=np.int64)
-    for i, (x, q) in enumerate(points):
-        kind, deriv = _KIND[q]
-        ii, vv = bridge.model.rows(np.array([x]), deriv)
-        pidx[i], pval[i], pkind[i] = ii[0], vv[0], kind
-    c0, c1 = integ.c0(inp.dt_s), integ.c1(inp.dt_s)
-    Kv_hat = c0 * vehicles.M + (1 + integ.alpha) * (c1 * vehicles.C + vehicles.K)
-    Hv = np.ascontiguousarray(np.linalg.inv(Kv_hat)) if vehicles.n_dof else np.zeros((0, 0))
-    cN = _sparse_rows(cidx[0], cval[0], n)
-    fN = _sparse_rows(fidx[0], fval[0], n)
-    args_v = (np.ascontiguousarray(vehicles.M), np.ascontiguousarray(vehicles.C), np.ascontiguousarray(vehicles.K),
-              Hv, np.ascontiguousarray(vehicles.gravity_n), vehicles.contact_dofs, cidx, cval, cval1, cval2, h, hd, hdd,
-              xd, xdd, fidx, fval,
-              np.ascontiguousarray(vehicles.force_loads_n))
-    if formulation == "fe":
-        if initial_u is not None:
-            if nc:
-                raise ValueError("initial_u is for bridge-only runs (no contacts)")
-            u0, q0, lam0 = np.array(initial_u, dtype=float), np.zeros(vehicles.n_dof), np.zeros(0)
-        else:
-            u0, q0, lam0 = _static_fe(bridge, vehicles, cN, fN, h[0])
-        Mb, Kb, sw, G, glo, ghi = _fe_operators(bridge, float(inp.dt_s), integ)
-        v0 = np.zeros(n)
-        a0 = np.zeros(n)
-        if initial_u is not None:
-            a0 = spla.spsolve(bridge.model.M.tocsc(), -(bridge.model.K @ u0))
-        out = march_fe(Mb, Kb, sw.rows_fwd, sw.pairs_fwd, sw.rows_bwd, sw.pairs_bwd, G, glo, ghi, bridge.rayleigh_a,
-                       bridge.rayleigh_b, *args_v, pidx, pval, pkind,
-                       u0, v0, a0, q0.copy(), *_contact_rates(vehicles, u0, cidx, cval1, cval2, xd, xdd, hd, hdd),
-                       lam0.copy(),
-                       float(inp.dt_s), integ.beta, integ.gamma, integ.alpha, energy)
-    elif formulation == "modal":
-        k = n_modes or bridge.config.modes or bridge.modes.omega_rad_s.size
-        Phi, om = _modal_basis(bridge, k)
-        om2 = om**2
-        cm = bridge.rayleigh_a + bridge.rayleigh_b * om2
-        rc = cN @ Phi
-        rf = fN @ Phi
-        if initial_u is not None:
-            if nc:
-                raise ValueError("initial_u is for bridge-only runs (no contacts)")
-            eta0 = Phi.T @ (bridge.model.M @ np.asarray(initial_u, dtype=float))
-            q0, lam0 = np.zeros(vehicles.n_dof), np.zeros(0)
-            a0 = -om2 * eta0
-        else:
-            eta0, q0, lam0 = _static_modal(om2, vehicles, rc, rf, h[0])
-            a0 = np.zeros(k)
-        srow = np.zeros((len(points), k))
-        for i in range(len(points)):
-            srow[i] = pval[i] @ Phi[pidx[i]]
-        out = march_modal(Phi, np.ascontiguousarray(om2), np.ascontiguousarray(cm), *args_v, srow, pkind,
-                          eta0.copy(), np.zeros(k), a0.copy(), q0.copy(),
-                          *_contact_rates(vehicles, Phi @ eta0, cidx, cval1, cval2, xd, xdd, hd, hdd),
-                          lam0.copy(), float(inp.dt_s), integ.beta, integ.gamma, integ.alpha, energy)
-    else:
-        raise ValueError(f"formulation={formulation!r} must be 'fe' or 'modal'")
-    bout, qh, qddh, lamh, en = out
-    na = vehicles.axle_offsets_m.size
-    cf = np.zeros((nt, na))
-    if nc:
-        cf[:, vehicles.contact_axles] = lamh
-    if vehicles.force_axles.size:
-        cf[:, vehicles.force_axles] = vehicles.force_loads_n[None, :]
-    t = np.arange(nt) * inp.dt_s
-    return Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en)
+        x_lead = np.asarray(inp.x_lead_m, dtype=float)
+        inp = replace(inp, speed_mps=np.gradient(x_lead, inp.dt_s) if x_lead.size > 1 else np.zeros(x_lead.size))
+    resp, _ = march(mr, inp, initial_state(mr, inp, initial_u=initial_u))
+    return resp
