@@ -120,17 +120,13 @@ class MethodConfig:
                 err(exc.key, exc.reason)
 
     def _validate_band(self, err: Err) -> None:
-        from pipelines.stages.methods import BAND_PARAM_KEYS
+        from pipelines.stages.methods import BandParams
+        from shm.config import ConfigError, bind
 
-        for key in sorted(set(self.params) - BAND_PARAM_KEYS):
-            err(f"params.{key}", f"unknown parameter of cwt_band; known: {', '.join(sorted(BAND_PARAM_KEYS))}")
-        deg = self.params.get("speed_degree")
-        if deg is not None and (isinstance(deg, bool) or not isinstance(deg, int) or deg < 0):
-            err("params.speed_degree", f"must be an integer >= 0, got {deg!r}")
-        for key in ("window_m", "wavelength_min_m", "wavelength_max_m", "samples_per_wavelength"):
-            v = self.params.get(key)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, int | float) or v < 0):
-                err(f"params.{key}", f"must be a number >= 0, got {v!r}")
+        try:
+            bind(BandParams, dict(self.params), prefix="params")
+        except ConfigError as exc:
+            err(exc.key, exc.reason)
 
 
 @dataclass(frozen=True)

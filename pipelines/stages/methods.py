@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, fields
+from typing import Any, Literal
 
 import numpy as np
 
@@ -44,11 +44,12 @@ from pipelines.selection import Selection, SensorSelectionError, select_sensors
 from pipelines.stage import Stage
 from pipelines.stages.twin_method import twin_features, twin_index, twin_reference
 from shm.bundle import Bundle
+from shm.config import bind, param
 
 IndexOut = tuple[dict[str, float], float | None, dict[str, Any]]
 
-__all__ = ["BAND_DEFAULTS", "BAND_PARAM_KEYS", "METHODS", "CWTBandFeatures", "CWTBandReference", "MethodAdapter",
-           "MethodStage", "run_features"]
+__all__ = ["BAND_DEFAULTS", "BAND_PARAM_KEYS", "METHODS", "BandParams", "CWTBandFeatures", "CWTBandReference",
+           "MethodAdapter", "MethodStage", "band_params", "run_features"]
 
 
 @dataclass(frozen=True)
@@ -96,14 +97,47 @@ def _cwt_index(f: Any, ref: Any, config: MethodConfig | None = None) -> IndexOut
 
 
 # -- band-limited CWT of the body accelerations, combined over vehicles -------------------------------
-BAND_DEFAULTS: dict[str, Any] = {"contact": False, "wavelength_min_m": 2.5, "wavelength_max_m": 8.0, "n_scales": 12,
-                                 "samples_per_wavelength": 20.0, "speed_degree": 3, "window_m": 2.0}
-"""Default ``params`` of ``cwt_band`` (docs/validation.md: the "band" index)."""
-_BAND_FEATURE_KEYS = frozenset({"contact", "span", "domain", "n_positions", "f_low_hz", "f_high_hz",
-                                "wavelength_min_m", "wavelength_max_m", "n_scales", "samples_per_wavelength"})
+@dataclass(frozen=True)
+class BandParams:
+    """``params`` of the ``cwt_band`` method (``[methods.params]`` in the pipeline config).
+
+    A key left at ``None`` is not passed on: the selection's value (``span``, ``contact``) or the
+    default of :func:`~shm.damage.cwt_index.cwt_features` / :func:`~shm.damage.cwt_index.cwt_damage_index`
+    applies.
+    """
+
+    contact: bool = param(False, doc="transform the back-calculated contact-point acceleration")
+    span: int | None = param(None, ge=0, le=1000, doc="span index (default: the selection's)")
+    domain: Literal["position", "time"] | None = param(None, doc="CWT over position (default) or time")
+    n_positions: int | None = param(None, ge=8, le=100_000, doc="position grid points (time domain)")
+    f_low_hz: float | None = param(None, gt=0.0, le=1e4, doc="lowest pseudo-frequency (time domain), Hz")
+    f_high_hz: float | None = param(None, gt=0.0, le=1e5, doc="highest pseudo-frequency (time domain), Hz")
+    wavelength_min_m: float = param(2.5, gt=0.0, le=1000.0, doc="shortest wavelength of the band, m")
+    wavelength_max_m: float = param(8.0, gt=0.0, le=10_000.0, doc="longest wavelength of the band, m")
+    n_scales: int = param(12, ge=1, le=1000, doc="wavelet scales across the band")
+    samples_per_wavelength: float = param(20.0, ge=1.0, le=1000.0, doc="position samples per shortest wavelength")
+    speed_degree: int = param(3, ge=0, le=10, doc="degree of the speed polynomial of the healthy reference")
+    window_m: float = param(2.0, ge=0.0, le=1000.0, doc="moving average of the indicator, m (0: none)")
+    edge_fraction: float | None = param(None, ge=0.0, lt=0.5, doc="fraction excluded at each end when locating "
+                                                                   "the peak (default 0.1)")
+
+    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+        if not self.wavelength_min_m < self.wavelength_max_m:
+            err("wavelength_max_m", f"must be > wavelength_min_m={self.wavelength_min_m}, got {self.wavelength_max_m}")
+        if self.f_low_hz is not None and self.f_high_hz is not None and not self.f_low_hz < self.f_high_hz:
+            err("f_high_hz", f"must be > f_low_hz={self.f_low_hz}, got {self.f_high_hz}")
+
+    def given(self) -> dict[str, Any]:
+        """The keys that are set (not ``None``), as keyword arguments."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+
+
+BAND_DEFAULTS: dict[str, Any] = BandParams().given()
+"""Default ``params`` of ``cwt_band`` (docs/validation.md: the "band" index): the :class:`BandParams` defaults."""
 _BAND_INDEX_KEYS = frozenset({"window_m", "edge_fraction"})
-BAND_PARAM_KEYS = _BAND_FEATURE_KEYS | _BAND_INDEX_KEYS | {"speed_degree"}
+BAND_PARAM_KEYS = frozenset(f.name for f in fields(BandParams))
 """Every ``params`` key ``cwt_band`` accepts."""
+_BAND_FEATURE_KEYS = BAND_PARAM_KEYS - _BAND_INDEX_KEYS - {"speed_degree"}
 
 
 @dataclass(frozen=True)
@@ -188,15 +222,15 @@ class CWTBandReference:
                 for k in range(len(self.sensors))]
 
 
+def band_params(cfg: MethodConfig | None) -> BandParams:
+    """The method's params bound to :class:`BandParams` (``ConfigError`` names the bad key)."""
+    return bind(BandParams, dict(cfg.params) if cfg is not None else {}, file="<pipeline>",
+                prefix=f"methods.{cfg.name if cfg is not None else 'cwt_band'}.params")
+
+
 def _band_params(cfg: MethodConfig | None) -> dict[str, Any]:
-    """``BAND_DEFAULTS`` overridden by the method's ``params``; unknown keys raise ``ValueError``."""
-    params = dict(cfg.params) if cfg is not None else {}
-    unknown = sorted(set(params) - BAND_PARAM_KEYS)
-    if unknown:
-        name = cfg.name if cfg is not None else "cwt_band"
-        known = ", ".join(sorted(BAND_PARAM_KEYS))
-        raise ValueError(f"method {name!r}: unknown params {', '.join(unknown)}; known: {known}")
-    return {**BAND_DEFAULTS, **params}
+    """``BAND_DEFAULTS`` overridden by the method's ``params`` (bound and checked by :class:`BandParams`)."""
+    return band_params(cfg).given()
 
 
 def _band_features(b: Bundle, cfg: MethodConfig, sel: Selection) -> Any:

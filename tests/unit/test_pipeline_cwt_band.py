@@ -157,3 +157,29 @@ def test_config_errors_name_the_key() -> None:
         bind(PipelineConfig, {"methods": [{"name": "cwt_band", "params": {"window": 2.0}}]}, file="p.toml")
     with pytest.raises(ConfigError, match=r"params\.speed_degree"):
         bind(PipelineConfig, {"methods": [{"name": "cwt_band", "params": {"speed_degree": -1}}]}, file="p.toml")
+
+
+def test_band_defaults_are_the_documented_recipe() -> None:
+    from pipelines.stages.methods import BAND_DEFAULTS, BandParams, band_params
+
+    assert BAND_DEFAULTS == {"contact": False, "wavelength_min_m": 2.5, "wavelength_max_m": 8.0, "n_scales": 12,
+                             "samples_per_wavelength": 20.0, "speed_degree": 3, "window_m": 2.0}
+    assert band_params(None) == BandParams() and band_params(CFG).given() == BAND_DEFAULTS
+
+
+@pytest.mark.parametrize(("params", "key"), [
+    # findings: NaN, non-integer or zero scales, bools, unknown domains and inverted bands passed the old checks
+    ({"window_m": "2"}, "params.window_m"), ({"window_m": float("nan")}, "params.window_m"),
+    ({"window_m": -1.0}, "params.window_m"), ({"n_scales": 1.5}, "params.n_scales"),
+    ({"n_scales": 0}, "params.n_scales"),
+    ({"n_scales": True}, "params.n_scales"), ({"wavelength_min_m": float("inf")}, "params.wavelength_min_m"),
+    ({"wavelength_min_m": 9.0}, "params.wavelength_max_m"), ({"samples_per_wavelength": 0.0},
+                                                              "params.samples_per_wavelength"),
+    ({"contact": 1}, "params.contact"), ({"domain": "frequency"}, "params.domain"), ({"span": -1}, "params.span"),
+    ({"f_low_hz": 20.0, "f_high_hz": 2.0}, "params.f_high_hz"), ({"edge_fraction": 0.5}, "params.edge_fraction"),
+    ({"speed_degree": 1e9}, "params.speed_degree"), ({"n_positions": 10**12}, "params.n_positions"),
+])
+def test_bad_band_params_name_the_key(params: dict[str, object], key: str) -> None:
+    with pytest.raises(ConfigError) as exc:
+        bind(PipelineConfig, {"methods": [{"name": "cwt_band", "params": params}]}, file="p.toml")
+    assert exc.value.key == f"methods[0].{key}" and exc.value.file == "p.toml"
