@@ -91,3 +91,91 @@ def test_documented_tls_mtls_password_and_acl_example(tmp_path: Path) -> None:
     assert set(got) == stored - {t for t in stored if "/truth/" in t}  # the replayed truth was refused too
     assert len(got) == sum(1 for m in McapReader(src).messages() if "/truth/" not in m.topic)
     assert "shm/demo/truth/leak" not in got
+
+
+# -- the secure deployment profile (configs/zenoh/secure/) ---------------------------------------------------
+PROFILE = Path(__file__).resolve().parents[2] / "configs" / "zenoh" / "secure"
+
+ROLE = textwrap.dedent("""
+    # one process of a role: `monitor` answers acknowledgements and publishes one alarm and one result,
+    # anyone else publishes a fake alarm and result; every role then tries to acknowledge
+    import sys, time
+    from pipelines.transport import Publisher, load_zenoh_config, open_session
+    from pipelines.stages.alarm import to_alarm_message
+    from shm.alarms.events import AlarmEvent
+    from shm.io import Result, encode
+
+    role, site = sys.argv[2], "demo"
+    alarm = to_alarm_message(AlarmEvent("B1", "cwt_damage", "cwt", "damage_index", "raised", "alarm", "ok", 9.0,
+                                        1.0, f"{role}-pass", 1_000_000_000, 1))
+    result = Result(bridge_id="B1", method="cwt", pass_id=f"{role}-pass", t_ns=1_000_000_000,
+                    indices={"damage_index": 9.0})
+    with open_session(load_zenoh_config(sys.argv[1])) as node:
+        if role == "monitor":
+            def on_ack(query):
+                print("ack", query.key_expr, file=sys.stderr, flush=True)
+                query.reply(str(query.key_expr), b"queued")
+            node.own(node.session.declare_queryable(f"shm/{site}/ack/**", on_ack))
+        pub = Publisher(node)
+        for topic, msg in ((f"shm/{site}/alarms/B1", alarm), (f"shm/{site}/results/B1/cwt", result)):
+            schema, data = encode(msg)
+            pub.put(topic, data, encoding=schema.zenoh_encoding)
+        print("published", file=sys.stderr, flush=True)
+        if role == "monitor":
+            time.sleep(float(sys.argv[3]))
+        else:
+            time.sleep(0.5)
+""")
+
+
+def test_secure_profile_only_the_monitor_alarms_and_only_operators_acknowledge(tmp_path: Path) -> None:
+    # Oracle: the roles of the profile. The recorder (the router) writes the monitor's alarm and result and
+    # no other role's, although every payload is valid (the ACL, not the codec, refuses them); the monitor
+    # hears the operator's acknowledgement and no one else's.
+    _certs(tmp_path / "certs")
+    (tmp_path / "certs" / "users.txt").write_text("".join(f"{r}:change-me-{r}\n" for r in ("feed", "monitor",
+                                                                                        "operator")))
+    port = free_port()
+    for name in ("router", "feed", "monitor", "operator"):
+        (tmp_path / f"{name}.toml").write_text((PROFILE / f"{name}.toml").read_text().replace(
+            "localhost:7447", f"localhost:{port}"))
+    (tmp_path / "role.py").write_text(ROLE)
+    src = tmp_path / "in.mcap"
+    write_bundles(src, sine_passes(1, duration_s=1.0), site="demo", block_s=0.1)
+    out = tmp_path / "site.mcap"
+    with Proc([*shm_command(), "record", "--out", str(out), "--zenoh-config", "router.toml"], tmp_path,
+              "record", cwd=tmp_path) as rec:
+        rec.wait_for("ready")
+        with Proc([sys.executable, "role.py", "monitor.toml", "monitor", "30"], tmp_path, "monitor",
+                  cwd=tmp_path) as mon:
+            mon.wait_for("published")
+            with Proc([*shm_command(), "replay", str(src), "--rate", "max", "--zenoh-config", "feed.toml",
+                       "--wait-subscribers-s", "10"], tmp_path, "replay", cwd=tmp_path) as rep:
+                assert rep.wait(60) == 0, rep.stderr  # the feed still publishes its data
+            for role in ("feed", "operator"):
+                with Proc([sys.executable, "role.py", f"{role}.toml", role], tmp_path, f"fake-{role}",
+                          cwd=tmp_path) as fake:
+                    assert fake.wait(60) == 0, fake.stderr
+            acks = {}
+            for role in ("feed", "monitor", "operator"):
+                with Proc([*shm_command(), "monitor", "--acknowledge", "B1/cwt_damage", "--zenoh-config",
+                           f"{role}.toml", "--site", "demo"],
+                          tmp_path, f"ack-{role}", cwd=tmp_path) as ack:
+                    acks[role] = (ack.wait(60), ack.stderr)
+            mon.signal(signal.SIGINT)
+            mon.wait(20)
+            heard = mon.stderr
+        rec.signal(signal.SIGINT)
+        assert rec.wait(20) == 0, rec.stderr
+    assert acks["operator"][0] == 0, acks["operator"][1]
+    for role in ("feed", "monitor"):  # refused by the router: the query never reaches the monitor
+        assert acks[role][0] == 2 and "no monitor" in acks[role][1], acks[role]
+    assert heard.count("ack shm/demo/ack/B1/cwt_damage") == 1
+    got = list(McapReader(out).messages())
+    alarm_or_result = [m for m in got if "/alarms/" in m.topic or "/results/" in m.topic]
+    assert len(alarm_or_result) == 2  # the monitor's alarm and result only
+    from shm.io import decode
+
+    assert {decode(m.channel.schema_name, m.data).pass_id for m in alarm_or_result} == {"monitor-pass"}
+    data = [m for m in got if "/bridge/" in m.topic]
+    assert len(data) == sum(1 for m in McapReader(src).messages() if "/bridge/" in m.topic)
