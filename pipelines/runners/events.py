@@ -64,6 +64,8 @@ def format_event(ev: dict[str, Any]) -> str:
         for m, e in ev["methods"].items():
             parts.append(f"{m} {e['score']:.2f}" if e["score"] is not None else f"{m} - ({_short(e['reason'])})")
         return f"{head}: valid; score " + ", ".join(parts)
+    if kind == "alarm" and ev["state"] == "acknowledged":  # an operator's act: no pass, value or level
+        return f"ALARM acknowledged {ev['level']} bridge {ev['bridge_id']} rule {ev['rule']}: by an operator"
     if kind == "alarm":
         return (f"ALARM {ev['state']} {ev['level']} bridge {ev['bridge_id']} rule {ev['rule']}: "
                 f"{ev['index']} = {ev['value']:.3g} (level {ev['threshold']:.3g}), pass {ev['pass_id']}")
