@@ -38,6 +38,7 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,7 +50,7 @@ from shm.timebase import NS_PER_S
 from simulator.bridge import Bridge, build_bridge, youngs_modulus_pa
 from simulator.checks import check_finite_output, likely_key, vehicle_sensor_target
 from simulator.integrators import hht, newmark
-from simulator.interaction.solve import BridgePoint, Response, SolverInput, solve
+from simulator.interaction.solve import BridgePoint, Formulation, Response, SolverInput, initial_state, march, prepare
 from simulator.interaction.vehicle_set import VehicleSet, stack_vehicles
 from simulator.measurement import (
     measured_loads_n,
@@ -62,8 +63,12 @@ from simulator.measurement import (
     vehicle_true_time_s,
 )
 from simulator.scenario import Scenario, SensorConfig, scenario_source
-from simulator.sensors import add_noise, integration_rate_hz, resample
+from simulator.sensors import StreamResampler, add_noise, integration_rate_hz, resample
+from simulator.streaming import LONG_PASS_S, Channel, block_steps, check_output_size
 from simulator.trains import place_vehicles
+
+if TYPE_CHECKING:
+    from simulator.irregularity import Profile
 
 __all__ = ["Operational", "PassSetup", "operational", "prepare_pass", "simulate_pass", "simulate_passes"]
 
@@ -251,13 +256,27 @@ def _dynamic(scenario: Scenario) -> list[SensorConfig]:
     return [s for s in scenario.sensors if s.quantity != "temperature"]
 
 
-def _track(scenario: Scenario, axle_x: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
-    """Elevation, slope and curvature of the track under every axle (all None for smooth track)."""
+def _profile(scenario: Scenario, setup: PassSetup, nt: int, block: int) -> Profile | None:
+    """The track profile over the axles' range during the pass (None for smooth track); the range is found block
+    by block, and is the one the whole pass's axle positions span, bit for bit."""
     if scenario.track.profile == "smooth":
-        return None, None, None
+        return None
     from simulator.irregularity import make_profile
 
-    prof = make_profile(scenario.track, x_start_m=float(axle_x.min()) - 1.0, x_end_m=float(axle_x.max()) + 1.0)
+    lo, hi = math.inf, -math.inf
+    for a in range(0, nt, block):
+        x, _ = _motion(setup.x0_m, setup.op.speed_mps, scenario.motion.acceleration_mps2,
+                       np.arange(a, min(nt, a + block)) * setup.dt_s)
+        lo, hi = min(lo, float(x.min())), max(hi, float(x.max()))
+    offs = setup.vehicles.axle_offsets_m  # rounding is monotonic: min(x − off) = min(x) − max(off)
+    return make_profile(scenario.track, x_start_m=float(lo - offs.max()) - 1.0, x_end_m=float(hi - offs.min()) + 1.0)
+
+
+def _track(prof: Profile | None, axle_x: np.ndarray
+           ) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """Elevation, slope and curvature of the track under every axle (all None for smooth track)."""
+    if prof is None:
+        return None, None, None
     return (np.asarray(prof.elevation_m(axle_x), dtype=float), np.asarray(prof.slope(axle_x), dtype=float),
             np.asarray(prof.curvature(axle_x), dtype=float))
 
@@ -304,13 +323,21 @@ def _params(cfg: object) -> dict[str, float]:
     return out
 
 
-def _warn_lift_off(resp: Response, scenario: Scenario, pass_index: int) -> None:
-    """Warn when a rail pulls a wheel down (negative contact force): the linear model never loses contact."""
+def _lowest_contact(resp: Response, lowest: tuple[float, float, int]) -> tuple[float, float, int]:
+    """The lowest contact force so far ``(force_n, t_s, axle)``, its first occurrence, with block ``resp``."""
     cf = resp.contact_force_n
-    if cf.size and float(cf.min()) < 0.0:
+    if cf.size and float(cf.min()) < lowest[0]:
         t, ax = np.unravel_index(int(np.argmin(cf)), cf.shape)
-        warnings.warn(f"{scenario_source(scenario)}: pass {pass_index}: contact force {float(cf[t, ax]):.4g} N < 0 on "
-                      f"axle {int(ax)} at t = {float(resp.t_s[t]):.4g} s: the wheel would lift off, but the model "
+        return float(cf[t, ax]), float(resp.t_s[t]), int(ax)
+    return lowest
+
+
+def _warn_lift_off(lowest: tuple[float, float, int], scenario: Scenario, pass_index: int) -> None:
+    """Warn when a rail pulls a wheel down (negative contact force): the linear model never loses contact."""
+    force, t_s, ax = lowest
+    if force < 0.0:
+        warnings.warn(f"{scenario_source(scenario)}: pass {pass_index}: contact force {force:.4g} N < 0 on "
+                      f"axle {ax} at t = {t_s:.4g} s: the wheel would lift off, but the model "
                       "keeps every wheel on the rail (results past that point are not physical)", RuntimeWarning,
                       stacklevel=3)
 
@@ -333,32 +360,79 @@ def _measured(y: np.ndarray, clean: np.ndarray, *, gain: float, offset: float, d
     return y + (gain - 1.0) * clean + offset + drift_per_s * t
 
 
-def _records(scenario: Scenario, setup: PassSetup, resp: Response, *, pass_index: int, t_start_ns: int,
-             t_vehicle_ns: int, run_start_ns: int, formulation: str
+def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pass_index: int, progress: bool
+           ) -> dict[int, np.ndarray]:
+    """March the pass in blocks and resample every block to the sensors' rates on the fly (memory bounded by a
+    block, see :mod:`simulator.streaming`); the clean record of every structural sensor, by sensor index."""
+    nt = int(round(setup.t_end_s / setup.dt_s)) + 1
+    dyn = [(i, s) for i, s in enumerate(scenario.sensors) if s.quantity != "temperature"]
+    points: list[BridgePoint] = [(float(s.x_m), s.quantity) for _, s in dyn  # type: ignore[misc]
+                                 if s.on == "bridge" and s.x_m is not None]
+    vs = setup.vehicles
+    block = block_steps(n_axles=vs.axle_offsets_m.size, n_contacts=vs.contact_dofs.size,
+                        n_outputs=len(points) + 2 * vs.n_dof + vs.axle_offsets_m.size)
+    integ = newmark() if scenario.solver.method == "newmark" else hht(scenario.solver.hht_alpha)
+    mr = prepare(setup.bridge, vs, dt_s=setup.dt_s, points=tuple(points), formulation=formulation,
+                 n_modes=scenario.bridge.modes, integrator=integ,
+                 abutment_transition_m=scenario.track.abutment_transition_m)
+    prof = _profile(scenario, setup, nt, block)
+    skew = scenario.measurement.sensors.clock_skew_ppm
+    fs_int = 1.0 / setup.dt_s
+    channels = {i: Channel(StreamResampler(fs_in_hz=fs_int, fs_out_hz=s.fs_hz),
+                           keep_raw=bool(skew and s.on == "vehicle")) for i, s in dyn}
+    bar = None
+    if progress and setup.t_end_s > LONG_PASS_S:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(setup.t_end_s, 3), unit="s", desc=f"pass {pass_index} (simulated s)", leave=False)
+    acc = scenario.motion.acceleration_mps2
+    state = None
+    lowest = (0.0, 0.0, 0)
+    try:
+        for a in range(0, nt, block):
+            t = np.arange(a, min(nt, a + block)) * setup.dt_s
+            x_lead, speed = _motion(setup.x0_m, setup.op.speed_mps, acc, t)
+            z, zs, zc = _track(prof, x_lead[:, None] - vs.axle_offsets_m[None, :])
+            inp = SolverInput(x_lead_m=x_lead, dt_s=setup.dt_s, track_z_m=z, track_slope=zs, track_curvature_1_m=zc,
+                              speed_mps=speed, acceleration_mps2=np.where(speed > 0, acc, 0.0),
+                              abutment_transition_m=scenario.track.abutment_transition_m)
+            resp, state = march(mr, inp, initial_state(mr, inp) if state is None else state)
+            lowest = _lowest_contact(resp, lowest)
+            ib = 0
+            for i, s in dyn:
+                if s.on == "bridge":
+                    channels[i].push(resp.bridge[:, ib])
+                    ib += 1
+                else:
+                    channels[i].push(_vehicle_signal(s, i, setup, resp, scenario_source(scenario)))
+            if bar is not None:
+                bar.update(round(t.size * setup.dt_s, 3))
+    finally:
+        if bar is not None:
+            bar.close()
+    _warn_lift_off(lowest, scenario, pass_index)
+    return {i: resample(_stretch(c.raw(), setup.dt_s, skew), fs_in_hz=fs_int, fs_out_hz=scenario.sensors[i].fs_hz)
+            if c.keep_raw else c.clean() for i, c in channels.items()}
+
+
+def _records(scenario: Scenario, setup: PassSetup, signals: dict[int, np.ndarray], *, pass_index: int,
+             t_start_ns: int, t_vehicle_ns: int, run_start_ns: int, formulation: str
              ) -> tuple[dict[str, Record], list[SensorInfo], list[SensorInfo]]:
-    """One record per sensor (resampled, noise and sensor errors), and the bridge and vehicle SensorInfos."""
+    """One record per sensor (``signals``: the clean resampled ones, then noise and sensor errors), and the
+    bridge and vehicle SensorInfos."""
     err = scenario.measurement.sensors
     gains = sensor_gains(len(scenario.sensors), rng=measurement_rng(scenario.passes.seed, "sensor_gain"),
                          gain_sigma=err.gain_sigma)
-    fs_int = 1.0 / setup.dt_s
     records: dict[str, Record] = {}
     b_sensors: list[SensorInfo] = []
     v_sensors: list[SensorInfo] = []
-    ib = 0
     for i, s in enumerate(scenario.sensors):
         t0 = t_vehicle_ns if s.on == "vehicle" else t_start_ns
         if s.quantity == "temperature":
             clean = np.full(int(math.floor(setup.t_end_s * s.fs_hz + 1e-9)) + 1, setup.op.temperature_c)
             history = "simulated: bridge temperature of the pass"
         else:
-            if s.on == "bridge":
-                raw = resp.bridge[:, ib]
-                ib += 1
-            else:
-                raw = _vehicle_signal(s, i, setup, resp, scenario_source(scenario))
-                if err.clock_skew_ppm:
-                    raw = _stretch(raw, setup.dt_s, err.clock_skew_ppm)
-            clean = resample(raw, fs_in_hz=fs_int, fs_out_hz=s.fs_hz)
+            clean = signals[i]
             history = f"simulated: {formulation}, dt={setup.dt_s:.6g} s"
         y = add_noise(clean, rng=np.random.default_rng([scenario.passes.seed, pass_index, i]), snr_db=s.snr_db,
                       noise_std=s.noise_std)
@@ -431,11 +505,14 @@ def _train_info(scenario: Scenario, setup: PassSetup, sensors: list[SensorInfo],
 
 
 def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 0,
-                  run_start_ns: int | None = None) -> Bundle:
+                  run_start_ns: int | None = None, progress: bool = False) -> Bundle:
     """Simulate pass ``pass_index`` of ``scenario`` starting at absolute time ``t_start_ns``.
 
     ``run_start_ns`` is the start of the run's first pass (default ``t_start_ns``): the origin of sensor drift
-    and of the vehicle clock's skew.
+    and of the vehicle clock's skew. The pass is marched and resampled in blocks, so memory does not grow with
+    its duration beyond the sensor-rate records; a pass whose output would not fit is refused before any step
+    (:func:`simulator.streaming.check_output_size`). ``progress``: a progress bar of the simulated time within a
+    pass longer than :data:`simulator.streaming.LONG_PASS_S`.
 
     Returns
     -------
@@ -446,25 +523,12 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
     """
     run_start = t_start_ns if run_start_ns is None else run_start_ns
     setup = prepare_pass(scenario, pass_index)
-    nt = int(round(setup.t_end_s / setup.dt_s)) + 1
-    t = np.arange(nt) * setup.dt_s
-    acc = scenario.motion.acceleration_mps2
-    x_lead, speed = _motion(setup.x0_m, setup.op.speed_mps, acc, t)
-    axle_x = x_lead[:, None] - setup.vehicles.axle_offsets_m[None, :]
-    z, zs, zc = _track(scenario, axle_x)
-    points: list[BridgePoint] = [(float(s.x_m), s.quantity) for s in _dynamic(scenario)  # type: ignore[misc]
-                                 if s.on == "bridge" and s.x_m is not None]
-    integ = newmark() if scenario.solver.method == "newmark" else hht(scenario.solver.hht_alpha)
-    formulation = "modal" if scenario.bridge.modes is not None else "fe"
-    inp = SolverInput(x_lead_m=x_lead, dt_s=setup.dt_s, track_z_m=z, track_slope=zs, track_curvature_1_m=zc,
-                      speed_mps=speed, acceleration_mps2=np.where(speed > 0, acc, 0.0),
-                      abutment_transition_m=scenario.track.abutment_transition_m)
-    resp = solve(setup.bridge, setup.vehicles, inp,
-                 points=tuple(points), formulation=formulation, n_modes=scenario.bridge.modes, integrator=integ)
-    _warn_lift_off(resp, scenario, pass_index)
+    check_output_size(scenario, t_end_s=setup.t_end_s, dt_s=setup.dt_s, pass_index=pass_index)
+    formulation: Formulation = "modal" if scenario.bridge.modes is not None else "fe"
+    signals = _march(scenario, setup, formulation=formulation, pass_index=pass_index, progress=progress)
     skew = scenario.measurement.sensors.clock_skew_ppm
     t_vehicle = vehicle_clock_ns(t_start_ns, ref_ns=run_start, skew_ppm=skew) if skew else t_start_ns
-    records, b_sensors, v_sensors = _records(scenario, setup, resp, pass_index=pass_index, t_start_ns=t_start_ns,
+    records, b_sensors, v_sensors = _records(scenario, setup, signals, pass_index=pass_index, t_start_ns=t_start_ns,
                                              t_vehicle_ns=t_vehicle, run_start_ns=run_start, formulation=formulation)
     odo = _odometry(scenario, setup, pass_index=pass_index, t_vehicle_ns=t_vehicle)
     check_finite_output(records, scenario, pass_index=pass_index, file=scenario_source(scenario), odometry=odo)
@@ -506,7 +570,7 @@ def simulate_passes(scenario: Scenario, *, count: int | None = None, t_start_ns:
         it = iter(tqdm(range(n), desc="passes", unit="pass"))
     run_start = t0
     for k in it:
-        b = simulate_pass(scenario, pass_index=k, t_start_ns=t0, run_start_ns=run_start)
+        b = simulate_pass(scenario, pass_index=k, t_start_ns=t0, run_start_ns=run_start, progress=progress)
         # the slow temperature streams do not move the next pass (unless they would overlap it)
         ends = [int(b.odometry.t_ns[-1]) if b.odometry else t0]
         end = max([r.end_ns for r in b.records.values() if r.quantity != "temperature"] + ends)
