@@ -50,7 +50,7 @@ from shm.timebase import NS_PER_S
 from simulator.bridge import Bridge, build_bridge, youngs_modulus_pa
 from simulator.checks import check_finite_output, likely_key, vehicle_sensor_target
 from simulator.integrators import hht, newmark
-from simulator.interaction.solve import BridgePoint, Formulation, Response, SolverInput, initial_state, march, prepare
+from simulator.interaction.solve import BridgePoint, Formulation, MarchState, Response, SolverInput, march, prepare
 from simulator.interaction.vehicle_set import VehicleSet, stack_vehicles
 from simulator.measurement import (
     measured_loads_n,
@@ -386,7 +386,7 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
 
         bar = tqdm(total=round(setup.t_end_s, 3), unit="s", desc=f"pass {pass_index} (simulated s)", leave=False)
     acc = scenario.motion.acceleration_mps2
-    state = None
+    state: MarchState | None = None
     lowest = (0.0, 0.0, 0)
     try:
         for a in range(0, nt, block):
@@ -396,7 +396,7 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
             inp = SolverInput(x_lead_m=x_lead, dt_s=setup.dt_s, track_z_m=z, track_slope=zs, track_curvature_1_m=zc,
                               speed_mps=speed, acceleration_mps2=np.where(speed > 0, acc, 0.0),
                               abutment_transition_m=scenario.track.abutment_transition_m)
-            resp, state = march(mr, inp, initial_state(mr, inp) if state is None else state)
+            resp, state = march(mr, inp, state)  # state None: the static start at the first step
             lowest = _lowest_contact(resp, lowest)
             ib = 0
             for i, s in dyn:

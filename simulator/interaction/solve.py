@@ -355,8 +355,13 @@ def _first(inp: SolverInput) -> SolverInput:
 def initial_state(mr: Marcher, inp: SolverInput, *, initial_u: NDArray[np.float64] | None = None) -> MarchState:
     """The state at the first step of ``inp``: static equilibrium of the vehicles on the deflected bridge and the
     track, or ``initial_u`` released from rest (bridge-only runs, see :func:`solve`)."""
+    return _initial(mr, _kernel_rows(mr, _first(inp)), initial_u)
+
+
+def _initial(mr: Marcher, rows: tuple[NDArray, ...], initial_u: NDArray[np.float64] | None) -> MarchState:
+    """:func:`initial_state` from the kernel rows of the first step (row 0 of ``rows``)."""
     vs = mr.vehicles
-    cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval = _kernel_rows(mr, _first(inp))
+    cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval = rows
     n = mr.bridge.model.n_dof
     nc = vs.contact_dofs.size
     if initial_u is not None and nc:
@@ -389,13 +394,14 @@ def initial_state(mr: Marcher, inp: SolverInput, *, initial_u: NDArray[np.float6
     return MarchState(steps_out=0, bridge=b0, q=q0, qd=qd0, qdd=qdd0, lam=lam0)
 
 
-def march(mr: Marcher, inp: SolverInput, state: MarchState) -> tuple[Response, MarchState]:
+def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Response, MarchState]:
     """March the steps of ``inp`` on from ``state``: ``response, state = march(marcher, inp, state)``.
 
-    The first call (``state`` from :func:`initial_state`) outputs the start state as its first sample and steps
-    the remaining rows of ``inp``; every later call steps all rows of ``inp``, which continue the previous ones
-    on the same grid. The concatenated responses equal one :func:`solve` over all the steps, bit for bit.
-    ``state`` is not modified; ``inp.speed_mps`` must be given.
+    The first call (``state`` from :func:`initial_state`, or ``None`` for the static start at the first step of
+    ``inp``, the same state) outputs the start state as its first sample and steps the remaining rows of ``inp``;
+    every later call steps all rows of ``inp``, which continue the previous ones on the same grid. The
+    concatenated responses equal one :func:`solve` over all the steps, bit for bit. ``state`` is not modified;
+    ``inp.speed_mps`` must be given.
 
     Returns
     -------
@@ -409,6 +415,8 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState) -> tuple[Response, M
     vs = mr.vehicles
     rows = _kernel_rows(mr, inp)
     nb = rows[0].shape[0]
+    if state is None:
+        state = _initial(mr, rows, None)
     if state.last_rows is None:
         t_first, krows = 0, rows
     else:
@@ -492,5 +500,5 @@ def solve(
     if inp.speed_mps is None:
         x_lead = np.asarray(inp.x_lead_m, dtype=float)
         inp = replace(inp, speed_mps=np.gradient(x_lead, inp.dt_s) if x_lead.size > 1 else np.zeros(x_lead.size))
-    resp, _ = march(mr, inp, initial_state(mr, inp, initial_u=initial_u))
+    resp, _ = march(mr, inp, None if initial_u is None else initial_state(mr, inp, initial_u=initial_u))
     return resp
