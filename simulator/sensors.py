@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import firwin, resample_poly
+from scipy.signal import firwin, resample_poly, upfirdn
 
 __all__ = ["ResampleEnd", "ResampleState", "StreamResampler", "add_noise", "integration_rate_hz", "rate_ratio",
            "resample"]
@@ -99,22 +99,22 @@ def _plan(up: int, down: int) -> _Plan:
 
 def _fir(plan: _Plan, buf: NDArray[np.float64], start: int, j0: int, j1: int) -> NDArray[np.float64]:
     """Outputs ``j0 … j1 − 1`` from ``buf`` (``buf[0]`` is input index ``start``, which may be negative: the left
-    extension), summed in increasing input index as :func:`scipy.signal.upfirdn` sums them (same bits)."""
-    up, down, hp = plan.up, plan.down, plan.hp
-    y = np.zeros(max(0, j1 - j0))
-    for c in range(min(up, y.size)):
-        j = j0 + c  # outputs j, j + up, … share the phase r; their top input advances by `down`
-        cnt = (j1 - j + up - 1) // up
-        m = (j + plan.pre) * down
-        top = m // up
-        g = hp[m - top * up::up]
-        ys = y[c::up]
-        for t in range(g.size - 1, -1, -1):
-            lo = top - t - start
-            if lo < 0 or lo + (cnt - 1) * down >= buf.size:
-                raise AssertionError("resampler buffer does not cover the outputs asked for")
-            ys += g[t] * buf[lo: lo + (cnt - 1) * down + 1: down]
-    return y
+    extension), by :func:`scipy.signal.upfirdn` over the inputs they read: the products and the order of the sums
+    are those of the one-shot resampling, so the bits are too."""
+    if j1 <= j0:
+        return np.zeros(0)
+    up, down = plan.up, plan.down
+    # start the segment on a multiple of `down` inputs, so its outputs fall on the global output grid; inputs
+    # before `bottom(j0)` (zeros here when before the buffer) meet no tap of the outputs asked for
+    s0 = (plan.bottom(j0) // down) * down
+    top = plan.top(j1 - 1)
+    if plan.bottom(j0) < start or top - start >= buf.size:
+        raise AssertionError("resampler buffer does not cover the outputs asked for")
+    seg = buf[max(0, s0 - start): top - start + 1]
+    if s0 < start:
+        seg = np.concatenate([np.zeros(start - s0), seg])
+    m0 = j0 + plan.pre - s0 * up // down
+    return np.asarray(upfirdn(plan.hp, seg, up, down)[m0: m0 + j1 - j0], dtype=float)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from shm.config import ConfigError
 from simulator.scenario import Scenario, scenario_source
-from simulator.sensors import ResampleState, StreamResampler
+from simulator.sensors import ResampleState, StreamResampler, resample
 
 __all__ = ["BLOCK_BYTES", "LONG_PASS_S", "MAX_BLOCK_STEPS", "OUTPUT_BUDGET_BYTES", "Channel", "block_steps",
            "check_output_size", "output_bytes"]
@@ -95,21 +95,29 @@ class Channel:
 
     With ``keep_raw`` (a clock-skewed vehicle channel: the vehicle clock's grid is interpolated over the whole
     history) the blocks are kept and resampled at the end, as a one-shot pass does; otherwise each block is
-    resampled on arrival and only the sensor-rate output is kept.
+    resampled on arrival and only the sensor-rate output is kept. The first block waits for the second: a pass of
+    one block is resampled in one go (:func:`~simulator.sensors.resample`, the same bits, less overhead).
     """
 
     resampler: StreamResampler
     keep_raw: bool = False
     state: ResampleState = field(default_factory=ResampleState)
     blocks: list[NDArray[np.float64]] = field(default_factory=list)
+    first: NDArray[np.float64] | None = None
 
     def push(self, raw: NDArray[np.float64]) -> None:
         """Append the next block of integration-rate samples."""
         if self.keep_raw:
             self.blocks.append(np.array(raw, dtype=float))
             return
-        y, self.state = self.resampler.step(np.ascontiguousarray(raw, dtype=float), self.state)
-        self.blocks.append(y)
+        x = np.ascontiguousarray(raw, dtype=float)
+        if self.first is None and self.state.n_in == 0:
+            self.first = x.copy()
+            return
+        for b in ([self.first] if self.first is not None else []) + [x]:
+            y, self.state = self.resampler.step(b, self.state)
+            self.blocks.append(y)
+        self.first = None
 
     def raw(self) -> NDArray[np.float64]:
         """The integration-rate history (``keep_raw`` only)."""
@@ -121,4 +129,7 @@ class Channel:
         """The resampled record (without ``keep_raw``): equal to resampling the whole history at once."""
         if self.keep_raw:
             raise ValueError("a keep_raw channel is resampled by its owner (see raw())")
-        return self.resampler.end(self.state).stitch(self.blocks)
+        r = self.resampler
+        if self.first is not None:
+            return resample(self.first, fs_in_hz=r.fs_in_hz, fs_out_hz=r.fs_out_hz)
+        return r.end(self.state).stitch(self.blocks)
