@@ -202,7 +202,7 @@ def run_demo(*, out_dir: Path, scenario: str | None = None, baseline_passes: int
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     table.to_parquet(res_dir / "results.parquet", index=False)
     table.to_csv(res_dir / "results.csv", index=False)
-    plots = plot_all(file_results, rows, plot_dir, alarms=alarms)
+    plots = plot_all(file_results, rows, plot_dir, alarms=alarms, baseline=baseline)
     dash = export_dashboards(alarms, out / "dashboards", **_asset_info(day_rec)) if alarms is not None else []
     same = [repr(a) for a in batch_alarms] == [repr(a) for a in live_alarms]
     (out / "metrics.txt").write_text(scrape)

@@ -155,7 +155,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.plots:
         from pipelines.plots import plot_all
 
-        for path in plot_all(file_results, rows, Path(args.plots), alarms=alarms):
+        for path in plot_all(file_results, rows, Path(args.plots), alarms=alarms, baseline=baseline):
             print(f"  plot {path}")
     if args.out:
         print(f"  table {args.out}")
