@@ -227,10 +227,21 @@ def _samples(blocks: list[_Block]) -> NDArray[np.float64]:
 
 def _record(s: _Stream, runs: list[tuple[int, int, list[_Block]]], path: str) -> Record:
     """One record from runs, NaN between them."""
-    parts: list[NDArray[np.float64]] = []
     t_first = runs[0][0]
-    filled = 0
-    pos = 0  # samples so far
+    # Count the NaN fill before allocating it: one block time stamp far off (a damaged or hostile
+    # file) must be refused by the fill check, not by an attempt to allocate terabytes.
+    filled = pos = 0
+    for t0, _, bl in runs:
+        k = int(round((t0 - t_first) * s.fs_hz / NS_PER_S))
+        if k > pos:
+            filled += k - pos
+            pos = k
+        pos += sum(b.n for b in bl)
+    if filled > MAX_FILL_FACTOR * max(1, pos - filled):
+        raise ValueError(f"{path}: {s.topic}: pauses would need {filled} NaN samples for {pos - filled} "
+                         "real ones; use read_bundles() to read pass by pass")
+    parts: list[NDArray[np.float64]] = []
+    filled = pos = 0  # samples so far
     for t0, _, bl in runs:
         k = int(round((t0 - t_first) * s.fs_hz / NS_PER_S))
         if k > pos:
@@ -240,10 +251,6 @@ def _record(s: _Stream, runs: list[tuple[int, int, list[_Block]]], path: str) ->
         arr = _samples(bl)
         parts.append(arr)
         pos += len(arr)
-    total = pos
-    if filled > MAX_FILL_FACTOR * max(1, total - filled):
-        raise ValueError(f"{path}: {s.topic}: pauses would need {filled} NaN samples for {total - filled} "
-                         "real ones; use read_bundles() to read pass by pass")
     hist = (f"read {path}",) + ((f"{len(runs) - 1} pause(s) filled with {filled} NaN samples",) if filled else ())
     samples = parts[0] if len(parts) == 1 else (np.concatenate(parts) if parts else np.empty(0))
     return Record(s.name, s.quantity, s.unit, s.fs_hz, t_first, samples, history=hist)

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from shm.io import CorruptFileError, McapReader, read_bundle, summarize, write_bundles
+from shm.io import CorruptFileError, McapReader, read_bundle, read_bundles, summarize, write_bundles
 from shm.io.synthetic import sine_passes
 
 
@@ -92,3 +92,16 @@ def test_not_an_mcap_file(tmp_path: Path) -> None:
     p.write_bytes(b"hello world, this is not mcap")
     with pytest.raises(CorruptFileError, match="bad magic"):
         _messages(p)
+
+
+def test_a_block_time_stamp_far_off_is_refused_before_allocating_the_fill(tmp_path: Path) -> None:
+    # finding (tests/fuzz_recordings.py, kind inner_field): one block's t0 moved 1e18 ns (~32 years)
+    # made read_bundle allocate the NaN fill (terabytes: MemoryError) before its fill-factor check
+    from shm.io.synthetic import sine_bundle
+
+    path = tmp_path / "far.mcap"
+    write_bundles(path, [sine_bundle(duration_s=1.0), sine_bundle(duration_s=1.0, t0_ns=10**18, pass_index=1)],
+                  site="demo")
+    with pytest.raises(ValueError, match="pauses would need"):
+        read_bundle(path)
+    assert len(read_bundles(path)) == 2  # pass by pass, as the message says
