@@ -224,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--damaged", type=int, default=30)
     ap.add_argument("--fleet", type=int, default=10)
     ap.add_argument("--params", default="{}", help="JSON params of the twin method")
+    ap.add_argument("--only", default="", help="comma-separated scenario indices of the drawn population to run")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", help="write the markdown tables here")
     ap.add_argument("--csv", help="write the per-scenario table here")
@@ -235,6 +236,9 @@ def main(argv: list[str] | None = None) -> int:
         subprocess.run([sys.executable, "-m", "shm.cli.main", "scenarios", "sample", a.spec, "--count", str(a.count),
                         "--seed", str(a.seed), "--out", tmp], check=True, stdout=subprocess.DEVNULL)
         paths = sorted(str(p) for p in Path(tmp).glob("*.toml") if p.name != "spec.toml")
+        if a.only:
+            keep = {int(i) for i in a.only.split(",")}
+            paths = [p for i, p in enumerate(paths) if i in keep]
         items = [(p, args) for p in paths]
         rows = []
         ctx = mp.get_context("spawn")
@@ -254,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
     head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "
             f"{platform.python_version()}, {a.workers} workers, {wall:.0f} s wall: `benchmarks/drive_by_validation.py "
             f"--seed {a.seed} --count {a.count} --baseline {a.baseline} --test {a.test} --damaged {a.damaged} "
-            f"--fleet {a.fleet} --params '{a.params}'`")
+            f"--fleet {a.fleet} --params '{a.params}'" + (f" --only {a.only}" if a.only else "") + "`")
     text = "\n".join([head, "", _markdown(summary(df, a.fleet)), "",
                       _markdown(df[cols])]) + "\n"
     print(text)

@@ -226,7 +226,8 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
         path = str(Path(tmp) / "profile.csv")
 
         def scenario(v: float, factor: float = 1.0, *, track: bool = True, with_axles: bool = False) -> Scenario:
-            sc = twin_scenario(bridge, train, [*infos, *axle_infos] if with_axles else infos, speed_mps=v)
+            extra = [a for a in axle_infos if a not in infos] if with_axles else []
+            sc = twin_scenario(bridge, train, [*infos, *extra], speed_mps=v)
             sc = _with_track(sc, path) if track and track_profile is not None else sc
             return _with(sc, stiffness_factor=factor) if factor != 1.0 else sc
 

@@ -60,6 +60,8 @@ class TwinParams:
         "auto", doc="rail profile of the twin: estimated from axle accelerometers (auto: when the train has them)")
     track_before_m: float = param(15.0, ge=0.0, le=200.0, doc="profile estimated from this far before the bridge, m")
     track_wavelength_max_m: float = param(40.0, gt=1.0, le=500.0, doc="longest profile wavelength kept, m")
+    axle_features: bool = param(False, doc="the axle accelerometers' profiles are features too (not only the "
+                                           "rail profile's source)")
     calibrate: bool = param(False, doc="calibrate the twin's bending stiffness to the healthy passes' mean "
                                        "features (with an estimated rail profile only)")
     stiffness_factors: tuple[float, ...] = param((0.95, 1.0, 1.05), ge=0.5, le=2.0,
@@ -125,8 +127,8 @@ def twin_features(b: Bundle, cfg: MethodConfig, sel: Selection) -> TwinFeatures:
     by_name = {s.name: s for s in b.train.sensors}
     body = tuple(n for n in sel.sensors if by_name.get(n) is None or not (by_name[n].dof or "").startswith("axle"))
     axles = tuple(n for n in sel.sensors if n not in body)
-    prof = profile_features(b, sensors=body, wavelength_min_m=p.wavelength_min_m, before_m=p.before_m,
-                            after_m=p.after_m, covariates=_measured_covariates(b, body))
+    prof = profile_features(b, sensors=body + axles if p.axle_features else body, wavelength_min_m=p.wavelength_min_m,
+                            before_m=p.before_m, after_m=p.after_m, covariates=_measured_covariates(b, body))
     axle = None
     if axles and p.track != "smooth":
         from shm.damage.track_estimate import axle_curvature

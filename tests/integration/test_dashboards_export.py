@@ -43,7 +43,8 @@ def test_promtool_accepts_the_rules(exported: Path) -> None:
 
 @needs_promtool
 def test_promtool_fires_the_generated_alert_on_the_alarm_state(exported: Path, tmp_path: Path) -> None:
-    desc = ("CWT damage index of the bridge response against the healthy baseline: score > {} for 2 consecutive "
+    desc = ("Mexican-hat CWT index of the leading vehicle's contact-point acceleration (Bowe et al. 2015) against "
+            "the healthy baseline: score > {} for 2 consecutive "
             "pass(es); clears after 2 pass(es) past the level by 0.1.")
     test = tmp_path / "alerts_test.yml"
     test.write_text(f"""
