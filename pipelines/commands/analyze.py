@@ -19,7 +19,6 @@ def add_pipeline_args(p: argparse.ArgumentParser) -> None:
 
 def load_pipeline(args: argparse.Namespace, *, need_baseline: bool = True):  # type: ignore[no-untyped-def]
     """The pipeline config, its alarm config and the baseline (``None`` when there is none)."""
-    from pipelines.baseline import load_baseline
     from pipelines.config import load_pipeline_config
     from pipelines.demo import default_pipeline_path
     from pipelines.rulecheck import check_rules
@@ -33,6 +32,10 @@ def load_pipeline(args: argparse.Namespace, *, need_baseline: bool = True):  # t
     bpath = Path(args.baseline) if getattr(args, "baseline", None) else cfg.resolve(cfg.baseline)
     baseline = None
     if need_baseline and bpath is not None:
+        # imported here: the methods behind it take seconds to import, and a configuration error
+        # above should be reported at once
+        from pipelines.baseline import load_baseline
+
         if bpath.is_dir():
             raise CommandError(f"{bpath}: is a folder, not a baseline file (.npz from `shm baseline`)")
         try:
@@ -101,17 +104,17 @@ def register(sub: Subparsers) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import pandas as pd
-    from tqdm import tqdm
-
-    from pipelines.runners.batch import COLUMNS, run_batch
-
     check_input_files(args.files)
     if args.out and Path(args.out).suffix not in (".parquet", ".csv"):
         raise CommandError(f"{args.out}: --out must end in .parquet or .csv")
     if args.workers < 1:
         raise CommandError(f"--workers={args.workers} must be >= 1")
     cfg, alarms, baseline = load_pipeline(args)
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipelines.runners.batch import COLUMNS, run_batch
+
     # disable=None: no bar when stderr is not a terminal (logs, pipes)
     bar = tqdm(total=len(args.files), unit="file", disable=True if args.no_progress else None, desc="analyze")
 

@@ -25,9 +25,7 @@ def register(sub: Subparsers) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from pipelines.baseline import fit_baseline, save_baseline
     from pipelines.commands.analyze import load_pipeline
-    from pipelines.runners.batch import file_features
 
     if Path(args.out).suffix != ".npz":
         raise CommandError(f"{args.out}: baseline files are .npz")
@@ -35,6 +33,9 @@ def _run(args: argparse.Namespace) -> int:
 
     check_input_files(args.files)
     cfg, _, _ = load_pipeline(args, need_baseline=False)
+    from pipelines.baseline import fit_baseline, save_baseline  # after the config checks: slow to import
+    from pipelines.runners.batch import file_features
+
     far = args.false_alarm_rate if args.false_alarm_rate is not None else cfg.baseline_fit.false_alarm_rate
     if not 0 < far < 0.5:
         raise CommandError(f"--false-alarm-rate={far} must lie in (0, 0.5)")

@@ -63,6 +63,8 @@ def _acknowledge(args: argparse.Namespace, site: str) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from pipelines.commands.analyze import load_pipeline
+
+    cfg, alarms, baseline = load_pipeline(args, need_baseline=not args.acknowledge)
     from pipelines.dashboards.metrics import MonitorMetrics, start_metrics_server
     from pipelines.graph import build_graph
     from pipelines.runners.live import LiveMonitor
@@ -70,7 +72,6 @@ def _run(args: argparse.Namespace) -> int:
     from pipelines.transport.session import open_session
     from shm.io.mcap_write import McapWriter
 
-    cfg, alarms, baseline = load_pipeline(args, need_baseline=not args.acknowledge)
     if args.site is not None:
         from dataclasses import replace
 
