@@ -2,23 +2,38 @@
 
 Oracles: the recordings' construction (a known site, healthy passes, then damaged ones, all from
 t = 0 so that two files overlap in time); the batch runner on one file as the reference for the
-same file handed over twice; exit codes 0 / 1 / 2 as documented in README.md; and message texts
-naming the user's file, flag, rule, site or port.
+same file handed over twice; exit codes 0 / 1 / 2 as documented in README.md; message texts
+naming the user's file, flag, rule, site or port; for the plots, the baseline's own score function
+(the threshold line lies where a pass's score is 1.0) and its healthy indices (the band).
+
+The recordings, the baseline and one batch analysis of the day are shared by the module (small
+counts: 5 healthy passes, a day of 1 healthy and 2 damaged ones), and independent commands run
+concurrently.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import socket
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from pipelines.baseline import fit_baseline, load_baseline, save_baseline
 from pipelines.config import load_pipeline_config
 from pipelines.demo import DemoRecordings, default_pipeline_path, make_recordings
+from pipelines.plots import (
+    PLOT_NAMES,
+    THRESHOLD_LABEL,
+    cadr_figure,
+    cwt_scalogram_figure,
+    if_curves_figure,
+    index_trend_figure,
+)
 from pipelines.runners.batch import file_features, run_batch
 from pipelines.transport.testing import Proc, free_port, shm_command, tcp
 from shm.alarms import load_alarm_config
@@ -33,7 +48,7 @@ ALARMS = Path(__file__).resolve().parents[2] / "configs" / "alarms" / "default.t
 @pytest.fixture(scope="module")
 def recs(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path]:
     d = tmp_path_factory.mktemp("op")
-    r = make_recordings(d, site=SITE, baseline_passes=6, healthy_passes=1, damaged_passes=3)
+    r = make_recordings(d, site=SITE, baseline_passes=5, healthy_passes=1, damaged_passes=2)
     cfg = load_pipeline_config(default_pipeline_path())
     feats, tally = file_features(str(r.baseline), cfg)
     bl, _ = fit_baseline(cfg.methods, feats, false_alarm_rate=0.01, min_passes=5, sensors=tally.sensors)
@@ -41,15 +56,40 @@ def recs(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path
     return r, d / "baseline.npz"
 
 
+@pytest.fixture(scope="module")
+def day_batch(recs: tuple[DemoRecordings, Path]) -> tuple[Any, Any, Any]:
+    """``run_batch`` of the day alone: (file results, alarms, rows)."""
+    r, baseline = recs
+    cfg = load_pipeline_config(default_pipeline_path())
+    return run_batch([str(r.day)], cfg, baseline=load_baseline(baseline), alarms=load_alarm_config(ALARMS))
+
+
 def shm(*args: str, cwd: Path | None = None, timeout: float = 60) -> subprocess.CompletedProcess[str]:
     return subprocess.run([*shm_command(), *args], capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+def shm_all(*runs: tuple[str, ...], cwd: Path | None = None,
+            timeout: float = 60) -> list[subprocess.CompletedProcess[str]]:
+    """Independent commands at once (each waits on its own start-up and sockets, not on the others)."""
+    procs = [subprocess.Popen([*shm_command(), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              cwd=cwd) for args in runs]
+    out = []
+    for args, p in zip(runs, procs, strict=True):
+        try:
+            so, se = p.communicate(timeout=timeout)
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        out.append(subprocess.CompletedProcess([*shm_command(), *args], p.returncode, so, se))
+    return out
 
 
 # -- 1 and 4: reruns are safe; the monitor speaks ----------------------------------------------------------
 def _monitor_session(recs: DemoRecordings, baseline: Path, tmp: Path, name: str, *extra: str) -> Proc:
     port = free_port()
     mon = Proc([*shm_command(), "monitor", "--baseline", str(baseline), "--listen", tcp(port), "--idle-s", "0.3",
-                "--record", str(tmp / "mon.mcap"), "--exit-after-idle-s", "2", *extra], tmp, name)
+                "--record", str(tmp / "mon.mcap"), "--exit-after-idle-s", "1.5", *extra], tmp, name)
     mon.wait_for("monitor: ready", timeout_s=60)
     rep = Proc([*shm_command(), "replay", str(recs.day), "--rate", "max", "--connect", tcp(port),
                 "--wait-subscribers-s", "10"], tmp, f"{name}-replay")
@@ -88,22 +128,70 @@ def test_monitor_rerun_resumes_announces_refuses_and_starts_fresh(recs: tuple[De
 
 # -- 2: archives are analysed by their own time -------------------------------------------------------------
 def test_analyze_drops_duplicates_and_reports_files_overlapping_in_time(recs: tuple[DemoRecordings, Path],
+                                                                        day_batch: tuple[Any, Any, Any],
                                                                         tmp_path: Path) -> None:
     r, baseline = recs
     copy = tmp_path / "copy.mcap"
     shutil.copy(r.day, copy)
     res = shm("analyze", str(r.day), str(r.day), str(copy), str(r.baseline), "--baseline", str(baseline),
-              "--no-progress", "--out", str(tmp_path / "t.csv"))
+              "--no-progress", "--out", str(tmp_path / "t.csv"), "--plots", str(tmp_path / "plots"))
     assert res.returncode == 0, res.stderr
     assert f"{r.day}: given more than once" in res.stderr
     assert f"{copy}: same content as {r.day}: dropped" in res.stderr
     assert f"{r.day} and {r.baseline} overlap in time on bridge B1" in res.stderr
     # the day's alarms are those of the day alone: neither doubled nor diluted by the other file's passes
-    cfg = load_pipeline_config(default_pipeline_path())
-    _, ref_alarms, _ = run_batch([str(r.day)], cfg, baseline=load_baseline(baseline),
-                                 alarms=load_alarm_config(ALARMS))
+    _, ref_alarms, _ = day_batch
     assert ref_alarms and f"{len(ref_alarms)} alarm transition(s)" in res.stdout, res.stdout
     assert "analyze: 2 file(s)" in res.stdout
+    for png in PLOT_NAMES:
+        assert (tmp_path / "plots" / png).read_bytes()[:4] == b"\x89PNG", png
+        assert f"plot {tmp_path / 'plots' / png}" in res.stdout
+
+
+# -- plots compare with the baseline, on labelled axes ------------------------------------------------------
+def test_plots_draw_each_index_against_its_baseline_threshold_and_healthy_band(
+        recs: tuple[DemoRecordings, Path], day_batch: tuple[Any, Any, Any]) -> None:
+    import matplotlib.pyplot as plt
+
+    _, baseline_path = recs
+    file_results, _, rows = day_batch
+    baseline = load_baseline(baseline_path)
+    fig = index_trend_figure(rows, baseline=baseline, alarms=load_alarm_config(ALARMS))
+    assert fig is not None
+    speed = {r["pass_id"]: r["speed_mps"] for r in rows}
+    order = sorted({(r["t_ns"], r["pass_id"]) for r in rows if r["metric"]})
+    checked = set()
+    for ax in fig.axes:
+        assert "(" in ax.get_ylabel() and ax.get_ylabel().rstrip().endswith(")"), ax.get_ylabel()  # a unit
+        method = ax.get_ylabel().split()[0]
+        mb = baseline.get(method)
+        if mb is None:
+            continue
+        thr = [ln for ln in ax.get_lines() if ln.get_label().startswith(THRESHOLD_LABEL)]
+        assert len(thr) == 1, [ln.get_label() for ln in ax.get_lines()]
+        for x, y in zip(thr[0].get_xdata(), thr[0].get_ydata(), strict=True):
+            s = mb.score(float(y), speed[order[int(x)][1]])
+            assert math.isclose(s, 1.0, rel_tol=1e-9), (method, x, y, s)  # the threshold is where the score is 1
+        band = [p for p in ax.patches if p.get_label().startswith("healthy band")]
+        assert len(band) == 1, method
+        # axhspan: a Rectangle in data units along y (matplotlib >= 3.9), a Polygon before
+        p = band[0]
+        ys = [p.get_y(), p.get_y() + p.get_height()] if hasattr(p, "get_height") else list(p.get_xy()[:, 1])
+        y0, y1 = min(ys), max(ys)
+        assert math.isclose(y0, min(mb.healthy_index)) and math.isclose(y1, max(mb.healthy_index))
+        checked.add(method)
+    assert {"cwt", "if", "cadr"} <= checked, checked
+    assert fig.axes[-1].get_xlabel() == "pass number (in time order)"
+    results = [x for fr in file_results for x in fr.results]
+    for other in (cwt_scalogram_figure(file_results), if_curves_figure(results), cadr_figure(results)):
+        assert other is not None
+        for ax in other.axes:
+            if ax.get_label() == "<colorbar>":
+                continue
+            for label in (ax.get_ylabel(), *([ax.get_xlabel()] if ax.get_xlabel() else [])):
+                assert "(" in label and label.endswith(")"), label
+        assert "(m)" in other.axes[0].get_xlabel() or "(m)" in other.axes[1].get_xlabel()
+    plt.close("all")
 
 
 # -- 5: the site comes from the data ------------------------------------------------------------------------
@@ -111,7 +199,7 @@ def test_baseline_takes_the_site_from_the_data_or_names_both_sites(recs: tuple[D
                                                                    tmp_path: Path) -> None:
     r, _ = recs
     res = shm("baseline", str(r.baseline), "--out", str(tmp_path / "b.npz"))
-    assert res.returncode == 0 and "6 pass(es)" in res.stdout, res.stdout + res.stderr
+    assert res.returncode == 0 and "5 pass(es)" in res.stdout, res.stdout + res.stderr
     cfg = tmp_path / "demo-site.toml"
     cfg.write_text(default_pipeline_path().read_text().replace('site = ""', 'site = "demo"', 1)
                    .replace('"../alarms/default.toml"', json.dumps(str(ALARMS))))
@@ -135,8 +223,7 @@ def test_alarm_rules_naming_nothing_the_pipeline_produces_are_refused(recs: tupl
             ("dashboards", "export", "--alarms", str(alarms), "--out", str(tmp_path / "d"))]
     if field == "metric":
         runs.append(("monitor", "--config", str(cfg), "--baseline", str(baseline)))
-    for args in runs:
-        res = shm(*args)
+    for args, res in zip(runs, shm_all(*runs), strict=True):
         assert res.returncode == 2, (args, res.stderr)
         assert len(res.stderr.strip().splitlines()) == 1 and "cwt_damage" in res.stderr and allowed in res.stderr, \
             res.stderr
@@ -176,22 +263,31 @@ def test_errors_name_the_users_thing_without_library_internals(recs: tuple[DemoR
     r, _ = recs
     fake = tmp_path / "fake.npz"
     fake.write_text("not a baseline")
-    res = shm("analyze", str(r.day), "--baseline", str(fake))
-    assert res.returncode == 2 and str(fake) in res.stderr and "pickle" not in res.stderr, res.stderr
-    res = shm("replay", str(r.day), "--listen", "tcp/1.2.3.4:7447")  # an address this host does not have
-    assert res.returncode == 1 and "tcp/1.2.3.4:7447" in res.stderr and ".rs:" not in res.stderr, res.stderr
+    root = Path(__file__).resolve().parents[2]
     with socket.socket() as s:
         s.bind(("0.0.0.0", 0))
         s.listen()
         port = s.getsockname()[1]
-        res = shm("monitor", "--metrics-port", str(port), "--exit-after-idle-s", "1")
+        bad_baseline, no_address, port_taken, demo_rate, folder, flag, new_folder = shm_all(
+            ("analyze", str(r.day), "--baseline", str(fake)),
+            ("replay", str(r.day), "--listen", "tcp/1.2.3.4:7447"),  # an address this host does not have
+            ("monitor", "--metrics-port", str(port), "--exit-after-idle-s", "1"),
+            ("demo", "--rate", "0", "--out", str(tmp_path / "d")),
+            ("replay", str(tmp_path)),
+            ("analyze", str(r.day), "--no-such-flag"),
+            ("simulate", "configs/scenarios/two_axle_pair_iso_a.toml", "--passes", "1", "--no-progress",
+             "--out", str(tmp_path / "new" / "folder" / "p.mcap")), cwd=root)
+    res = bad_baseline
+    assert res.returncode == 2 and str(fake) in res.stderr and "pickle" not in res.stderr, res.stderr
+    res = no_address
+    assert res.returncode == 1 and "tcp/1.2.3.4:7447" in res.stderr and ".rs:" not in res.stderr, res.stderr
+    res = port_taken
     assert res.returncode == 2 and f"--metrics-port {port}" in res.stderr and "Errno" not in res.stderr, res.stderr
-    res = shm("demo", "--rate", "0", "--out", str(tmp_path / "d"), timeout=20)
+    res = demo_rate
     assert res.returncode == 2 and "--rate=0" in res.stderr and "Traceback" not in res.stderr, res.stderr
-    res = shm("replay", str(tmp_path))
+    res = folder
     assert res.returncode == 2 and "is a folder" in res.stderr, res.stderr
-    res = shm("analyze", str(r.day), "--no-such-flag")
+    res = flag
     assert res.returncode == 2 and res.stderr.startswith("usage: shm analyze"), res.stderr
-    res = shm("simulate", "configs/scenarios/two_axle_pair_iso_a.toml", "--passes", "1", "--no-progress",
-              "--out", str(tmp_path / "new" / "folder" / "p.mcap"), cwd=Path(__file__).resolve().parents[2])
+    res = new_folder
     assert res.returncode == 0 and (tmp_path / "new" / "folder" / "p.mcap").is_file(), res.stderr
