@@ -4,9 +4,10 @@ Messages are published in file order at their original relative log times (× ``
 sleep-then-spin scheduler (:class:`shm.io.pacing.Pacer`); ``--rate max`` sends as fast as possible.
 Payload bytes are those stored in the file. Asset metadata is also served through a queryable.
 Progress (messages, % of the file's time span) is printed every ``--progress-s``; at the end, the
-messages sent and the lateness of the releases (p50/p99/max). A replay that no subscriber received
-(nothing listening, or a wrong endpoint) ends with a warning and exit code 1; ``--topics`` matching
-nothing is a usage error (exit 2).
+messages sent and the lateness of the releases (p50/p99/max), and a warning for a truncated file (the
+messages of its readable prefix are sent) or skipped corrupt data (``--skip-corrupt``). A replay that
+no subscriber received (nothing listening, or a wrong endpoint) ends with a warning and exit code 1;
+``--topics`` matching nothing is a usage error (exit 2).
 """
 
 from __future__ import annotations
@@ -99,6 +100,7 @@ def _run(args: argparse.Namespace) -> int:
             pub.wait_for_subscribers(topics, args.wait_subscribers_s)
         t0_log, t1_log = _time_span(path)
         reached = False
+        reader: McapReader | None = None
         t_wall0 = t_progress = t_check = time.monotonic()
         try:
             while not stop.is_set():
@@ -141,6 +143,8 @@ def _run(args: argparse.Namespace) -> int:
                     break
         except CorruptFileError as exc:
             raise CommandError(str(exc)) from None
+        if reader is not None:
+            _warn_damage(path, reader.report)
         reached = reached or any(p.matching_status.matching for p in declared)
         linked = len(node.session.info.peers_zid()) + len(node.session.info.routers_zid())
         late = pacer.lateness()
@@ -159,6 +163,16 @@ def _run(args: argparse.Namespace) -> int:
               file=sys.stderr, flush=True)
         return 0 if stop.is_set() else 1  # stopped by the user: they saw it; otherwise a failed delivery
     return 0
+
+
+def _warn_damage(path: Path, report: Any) -> None:
+    """A warning per problem the reader met (truncation, skipped corrupt data): a partial replay is not silent."""
+    if report.truncated_at is None and not report.corrupt and not report.orphans:
+        return
+    from pipelines.runners.batch import describe_issues
+
+    for issue in describe_issues(report):
+        print(f"shm replay: warning: {path.name}: {issue}", file=sys.stderr, flush=True)
 
 
 def _is_info(topic: str) -> bool:
