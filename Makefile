@@ -18,7 +18,7 @@ demo: $(STAMP)
 	$(BIN)/shm demo
 
 lint: $(STAMP)
-	$(BIN)/ruff check shm simulator pipelines tests benchmarks
+	$(BIN)/ruff check shm simulator pipelines tests benchmarks docs/tools
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
