@@ -184,9 +184,11 @@ def _best(results: Sequence[Result], method: str) -> Result | None:
     return max(cand, key=lambda r: r.indices["score"]) if cand else None
 
 
-def cwt_scalogram_figure(file_results: Sequence[FileResult], *, method: str = "cwt") -> Figure | None:
+def cwt_scalogram_figure(file_results: Sequence[FileResult], *, method: str = "cwt",
+                         baseline: Baseline | None = None) -> Figure | None:
     """The CWT coefficients against position of the most damage-like pass, with its detected location and,
-    below, its indicator ``d(x)`` against the healthy reference (d = 0: the healthy expectation)."""
+    below, its indicator ``d(x)`` against the healthy reference (d = 0: the healthy expectation) and the
+    baseline threshold of its peak (the CWT index) at the pass's speed."""
     results = [r for fr in file_results for r in fr.results]
     best = _best(results, method)
     cwt = next((fr.cwt[best.pass_id] for fr in file_results if best and best.pass_id in fr.cwt), None)
@@ -209,6 +211,11 @@ def cwt_scalogram_figure(file_results: Sequence[FileResult], *, method: str = "c
     prof = best.details.get("indicator")
     if prof is not None:
         ax2.plot(best.details["position_m"], prof, color="k", lw=1, label="d(x) of this pass")
+        mb = baseline.get(method) if baseline is not None else None
+        if mb is not None:
+            thr = _index_at_score(mb, 1.0, float(best.details.get("speed_mps", math.nan)))
+            if math.isfinite(thr):
+                ax2.axhline(thr, color="red", ls=":", lw=1, label=f"{THRESHOLD_LABEL} of the peak")
         ax2.legend(loc="upper right", fontsize=7)
     ax2.set_ylabel("d(x) (healthy σ)")
     ax2.set_xlabel("position on the bridge (m)")
@@ -267,7 +274,8 @@ def plot_all(file_results: Sequence[FileResult], rows: Sequence[dict[str, Any]],
     """Every plot that the data allow, as PNG files in ``out_dir`` (names from :data:`PLOT_NAMES`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     results = [r for fr in file_results for r in fr.results]
-    figures = [index_trend_figure(rows, baseline=baseline, alarms=alarms), cwt_scalogram_figure(file_results),
+    figures = [index_trend_figure(rows, baseline=baseline, alarms=alarms),
+               cwt_scalogram_figure(file_results, baseline=baseline),
                if_curves_figure(results), cadr_figure(results)]
     paths = []
     for name, fig in zip(PLOT_NAMES, figures, strict=True):

@@ -183,7 +183,10 @@ def test_plots_draw_each_index_against_its_baseline_threshold_and_healthy_band(
     assert {"cwt", "if", "cadr"} <= checked, checked
     assert fig.axes[-1].get_xlabel() == "pass number (in time order)"
     results = [x for fr in file_results for x in fr.results]
-    for other in (cwt_scalogram_figure(file_results), if_curves_figure(results), cadr_figure(results)):
+    scalogram = cwt_scalogram_figure(file_results, baseline=baseline)
+    assert scalogram is not None
+    assert any(ln.get_label().startswith(THRESHOLD_LABEL) for ax in scalogram.axes for ln in ax.get_lines())
+    for other in (scalogram, if_curves_figure(results), cadr_figure(results)):
         assert other is not None
         for ax in other.axes:
             if ax.get_label() == "<colorbar>":
