@@ -8,6 +8,10 @@ Wraps ``ssqueezepy.ssq_cwt`` with the precautions its use needs:
 * ``ssq_freqs`` is left to ssqueezepy (a custom frequency array is ignored by ``ssq_cwt``), and the
   frequencies it returns run from high to low: they are flipped here so that :class:`SSQResult` is
   ascending;
+* ssqueezepy's serial kernels, unless ``SSQ_PARALLEL`` is set: its parallel numba kernels (one thread
+  per core) took 23 ms per wavelet evaluation against 1.7 ms serially on the short pass records here
+  (2 cores shared with other processes: the threads mostly wait on each other); a quarter of
+  ``shm demo``'s time went there;
 * ssqueezepy's numba kernels are compiled on first call (about two seconds); :func:`warm_up` does
   that once at start so that the first pass is not slow.
 
@@ -27,6 +31,7 @@ References
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 
@@ -97,6 +102,8 @@ def ssq_cwt_band(x: NDArray[np.float64], /, *, fs_hz: float, f_low_hz: float, f_
     SSQResult
         With ascending frequencies.
     """
+    # ssqueezepy reads SSQ_PARALLEL at every call; the serial kernels are faster here (module docstring)
+    os.environ.setdefault("SSQ_PARALLEL", "0")
     from ssqueezepy import ssq_cwt  # local import: ssqueezepy is heavy and only this module needs it
 
     arr = as_signal(x, min_len=16)
