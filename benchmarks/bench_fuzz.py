@@ -13,8 +13,9 @@ Reuses the seeded generators of the test suite, at counts too large for it:
   is a crash).
 - recordings: :func:`fuzz_recordings.corrupt` of ``recordings/sample.mcap``, every kind in turn; each
   file through ``shm info`` (every second one with ``--skip-corrupt``) and ``shm analyze`` (a pipeline
-  with the peaks method; every ``--full-every``-th file also with the default pipeline), every
-  ``--replay-every``-th through ``shm replay --rate max`` with nobody listening. The commands run
+  with the peaks method; every ``--full-every``-th round of files, a round being one file of each
+  kind, also with the default pipeline); every ``--replay-every``-th round through ``shm replay
+  --rate max`` with nobody listening (every second such round with ``--skip-corrupt``). The commands run
   in-process (``shm.cli.main.main``) in a worker process; a run not finished after ``--timeout-s`` is
   a hang (the worker is killed and replaced). Oracle: :func:`fuzz_recordings.problem`.
 
@@ -24,7 +25,7 @@ code 1 when there was a crash or a hang. Figures go to docs/performance.md, "Hos
 Usage::
 
     nice .venv/bin/python benchmarks/bench_fuzz.py [--configs 10000] [--messages 10000] [--live 2000]
-        [--recordings 1000] [--full-every 20] [--replay-every 50] [--seed 1] [--timeout-s 120] [--no-zenoh]
+        [--recordings 1000] [--full-every 12] [--replay-every 4] [--seed 1] [--timeout-s 120] [--no-zenoh]
 """
 
 from __future__ import annotations
@@ -261,11 +262,13 @@ def fuzz_recordings(n: int, seed: int, tmp: Path, *, full_every: int, replay_eve
             path.write_bytes(v.data)
             jobs = [("info", ["info", str(path), *(["--skip-corrupt"] if i % 2 else [])]),
                     ("analyze", ["analyze", str(path), "--config", str(light), "--no-progress"])]
-            if full_every and i % full_every == 0:
+            rnd = i // len(KINDS)  # a round: one variant of every kind, so a subset by round covers every kind
+            if full_every and rnd % full_every == 0:
                 jobs.append(("analyze (default pipeline)", ["analyze", str(path), "--no-progress"]))
-            if replay_every and i % replay_every == 0:
+            if replay_every and rnd % replay_every == 0:
+                skip = ["--skip-corrupt"] if (rnd // replay_every) % 2 else []
                 jobs.append(("replay", ["replay", str(path), "--rate", "max", "--progress-s", "0",
-                                        "--listen", tcp(free_port()), *(["--skip-corrupt"] if i % 2 else [])]))
+                                        "--listen", tcp(free_port()), *skip]))
             for key, argv in jobs:
                 part = parts[key]
                 r = worker.run(argv, timeout_s)
@@ -306,8 +309,9 @@ def main() -> int:
     p.add_argument("--live", type=int, default=2_000, help="over real Zenoh")
     p.add_argument("--no-zenoh", action="store_true", help="skip the live messages")
     p.add_argument("--recordings", type=int, default=1_000)
-    p.add_argument("--full-every", type=int, default=20, help="analyze every n-th file with the default pipeline")
-    p.add_argument("--replay-every", type=int, default=50, help="replay every n-th file (0: never)")
+    p.add_argument("--full-every", type=int, default=12,
+                   help="analyze every n-th round of files (one of each kind) with the default pipeline (0: never)")
+    p.add_argument("--replay-every", type=int, default=4, help="replay every n-th round of files (0: never)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--timeout-s", type=float, default=120.0, help="per command: longer is a hang")
     args = p.parse_args()
