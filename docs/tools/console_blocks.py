@@ -27,6 +27,7 @@ compares with the committed outputs.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import socket
@@ -178,6 +179,8 @@ def run(cmds: list[Command], folder: Path, *, timeout_s: float = 600.0) -> Run:
     script.append("wait")
     env = {"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin", "HOME": str(folder), "MPLBACKEND": "Agg",
            "PYTHONUNBUFFERED": "1", "LANG": "C.UTF-8"}
+    if os.environ.get("PYTHONPATH"):  # a checkout other than the installed one (e.g. a git worktree)
+        env["PYTHONPATH"] = os.environ["PYTHONPATH"]
     res = subprocess.run(["bash", "-c", "\n".join(script)], capture_output=True, text=True, timeout=timeout_s,
                          env=env)
     try:

@@ -64,6 +64,8 @@ def _acknowledge(args: argparse.Namespace, site: str) -> int:
 def _run(args: argparse.Namespace) -> int:
     from pipelines.commands.analyze import load_pipeline
 
+    if not args.acknowledge:
+        _check_session_files(args)  # before the slow imports: a refused rerun says so at once
     cfg, alarms, baseline = load_pipeline(args, need_baseline=not args.acknowledge)
     from pipelines.dashboards.metrics import MonitorMetrics, start_metrics_server
     from pipelines.graph import build_graph
@@ -78,10 +80,6 @@ def _run(args: argparse.Namespace) -> int:
         cfg = replace(cfg, site=args.site)
     if args.acknowledge:
         return _acknowledge(args, cfg.site or "*")
-    if args.idle_s <= 0:
-        raise CommandError(f"--idle-s={args.idle_s} must be > 0")
-    if args.exit_after_idle_s is not None and args.exit_after_idle_s <= 0:
-        raise CommandError(f"--exit-after-idle-s={args.exit_after_idle_s} must be > 0")
 
     def graph_for(site: str):  # type: ignore[no-untyped-def]
         from dataclasses import replace
@@ -89,19 +87,9 @@ def _run(args: argparse.Namespace) -> int:
         return build_graph(replace(cfg, site=site), baseline=baseline, alarms=alarms)
 
     graph = graph_for(cfg.site)
-    state_path = Path(args.state) if args.state else (Path(args.record + ".state.json") if args.record else None)
-    rec = Path(args.record) if args.record else None
-    if rec is not None and not rec.parent.is_dir():
-        raise CommandError(f"--record {rec}: folder {rec.parent} does not exist")
-    if state_path is not None and state_path.is_dir():
-        raise CommandError(f"--state {state_path}: is a folder, not a file")
-    if state_path is not None and state_path.exists():
-        if args.fresh:
-            state_path.unlink()
-        elif rec is not None and not rec.exists():
-            # the state of a session whose recording is gone: resuming it would skip every pass it had seen
-            raise CommandError(f"{state_path} holds the state of an earlier session whose recording {rec} is "
-                               "missing: run with --fresh to start over, or name the state file with --state")
+    state_path, rec = _session_files(args)
+    if state_path is not None and state_path.exists() and args.fresh:
+        state_path.unlink()
     emit = _emitter(args)
     metrics = MonitorMetrics(alarms)
     server = None
@@ -156,6 +144,29 @@ def _run(args: argparse.Namespace) -> int:
               f"{state_path}; run with --fresh to analyse them again", file=sys.stderr, flush=True)
         return 1
     return 0
+
+
+def _session_files(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
+    """The state file and the recording of this session (``None``: not kept)."""
+    state_path = Path(args.state) if args.state else (Path(args.record + ".state.json") if args.record else None)
+    return state_path, (Path(args.record) if args.record else None)
+
+
+def _check_session_files(args: argparse.Namespace) -> None:
+    """``CommandError`` for options and session files the monitor cannot work with."""
+    if args.idle_s <= 0:
+        raise CommandError(f"--idle-s={args.idle_s} must be > 0")
+    if args.exit_after_idle_s is not None and args.exit_after_idle_s <= 0:
+        raise CommandError(f"--exit-after-idle-s={args.exit_after_idle_s} must be > 0")
+    state_path, rec = _session_files(args)
+    if rec is not None and not rec.parent.is_dir():
+        raise CommandError(f"--record {rec}: folder {rec.parent} does not exist")
+    if state_path is not None and state_path.is_dir():
+        raise CommandError(f"--state {state_path}: is a folder, not a file")
+    if state_path is not None and state_path.exists() and not args.fresh and rec is not None and not rec.exists():
+        # the state of a session whose recording is gone: resuming it would skip every pass it had seen
+        raise CommandError(f"{state_path} holds the state of an earlier session whose recording {rec} is "
+                           "missing: run with --fresh to start over, or name the state file with --state")
 
 
 def _emitter(args: argparse.Namespace):  # type: ignore[no-untyped-def]
