@@ -138,7 +138,7 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
             continue
         out: dict[str, Any] = {}
         for group in ("test", "dmg"):
-            idx, score, loc, zs = [], [], [], []
+            idx, score, loc, zs, inr = [], [], [], [], []
             t3 = time.perf_counter()
             for f in feats[m][group]:
                 if f is None:
@@ -150,7 +150,12 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
                 loc.append(location if location is not None else math.nan)
                 if "zone_statistics" in det:
                     zs.append(det["zone_statistics"])
+                inr.append(bool(det.get("in_range", True)))
             out[group] = (np.array(idx), np.array(score), np.array(loc), np.array(zs))
+            if group == "test":
+                row[f"{m}_out_of_range"] = int(np.sum(~np.array(inr)))
+                hs_in = np.array(score)[np.array(inr)]
+                row[f"{m}_far_in_range"] = float(np.mean(hs_in[np.isfinite(hs_in)] > 1.0)) if hs_in.size else math.nan
             if m == "twin" and group == "dmg":
                 row["twin_s_per_pass"] = (time.perf_counter() - t3) / max(len(idx), 1)
         (_, hs, _, hz), (_, ds, dl, dz) = out["test"], out["dmg"]
@@ -185,9 +190,15 @@ def _run(item: tuple[str, dict[str, Any]]) -> dict[str, Any]:
         return {"scenario": Path(path).stem, "errors": f"{type(exc).__name__}: {exc}"}
 
 
+def args_test(ok: pd.DataFrame) -> int:
+    """Healthy test passes scored in all (the per-scenario count is in the command line)."""
+    return int(ok.attrs.get("test_passes", 0)) * len(ok)
+
+
 def summary(df: pd.DataFrame, fleet: int) -> pd.DataFrame:
     """Population medians and target checks."""
     ok = df[np.isfinite(df.get("twin_auc", pd.Series(dtype=float)))]
+    ok.attrs = df.attrs
     lim, auc = ok["limit"], ok["twin_auc"]
     strong = ok[lim >= 0.85]
     rows = {
@@ -203,6 +214,9 @@ def summary(df: pd.DataFrame, fleet: int) -> pd.DataFrame:
             f"{int((strong[f'fleet{fleet}_auc'] >= 0.99).sum())} / {len(strong)}" if f"fleet{fleet}_auc" in ok
             else "n/a"),
         "mean realised FAR per pass (chosen 0.01)": f"{ok['twin_far'].mean():.3f}",
+        "mean realised FAR per pass, covariates in the healthy range": f"{ok['twin_far_in_range'].mean():.3f}",
+        "healthy test passes out of the healthy covariate range": f"{int(ok['twin_out_of_range'].sum())} / "
+                                                                  f"{args_test(ok)}",
         f"mean realised FAR per {fleet}-pass window (chosen 0.01)": (
             f"{ok[f'fleet{fleet}_far'].mean():.3f}" if f"fleet{fleet}_far" in ok else "n/a"),
         "median localisation error of detected passes, % of span": f"{ok['twin_loc_pct'].median():.1f}",
@@ -250,9 +264,11 @@ def main(argv: list[str] | None = None) -> int:
                       f"fleet {r.get(f'fleet{a.fleet}_auc', math.nan):.3f} {r.get('errors', '')}",
                       file=sys.stderr, flush=True)
     df = pd.DataFrame(rows)
+    df.attrs["test_passes"] = a.test
     wall = time.perf_counter() - start
     cols = [c for c in ("scenario", "spans", "cont", "model", "speed", "track", "zone_m", "limit", "limit_known",
-                        f"limit_{a.fleet}", "twin_auc", "twin_far", "twin_det", "twin_loc_pct", f"fleet{a.fleet}_auc",
+                        f"limit_{a.fleet}", "twin_auc", "twin_far",
+                        "twin_far_in_range", "twin_out_of_range", "twin_det", "twin_loc_pct", f"fleet{a.fleet}_auc",
                         f"fleet{a.fleet}_far", f"fleet{a.fleet}_det", f"fleet{a.fleet}_loc_pct", "cwt_band_auc",
                         "cwt_band_far", "errors") if c in df]
     head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "

@@ -43,7 +43,8 @@ from simulator.scenario import (
     VehicleConfig,
 )
 
-__all__ = ["CALIBRATION_BOUNDS", "NUISANCE", "calibrate_stiffness", "template_bank", "twin_scenario", "zone_bank"]
+__all__ = ["BAND_STEPS", "CALIBRATION_BOUNDS", "NUISANCE", "VEHICLE_STEPS", "calibrate_stiffness", "template_bank",
+           "twin_dt_s", "twin_scenario", "zone_bank"]
 
 NUISANCE = ("speed", "load", "stiffness")
 """Nuisance directions of :func:`template_bank`, in order."""
@@ -129,6 +130,25 @@ def _with(sc: Scenario, *, damage: tuple[DamageZone, ...] = (), speed_factor: fl
     return dataclasses.replace(sc, bridge=b, motion=m, vehicles=v)
 
 
+BAND_STEPS = 40
+"""Integration steps per period of the features' highest frequency (Newmark phase error ≈ 0.25 % per
+period): the twin needs its response only inside the features' band, not up to its highest bridge mode."""
+VEHICLE_STEPS = 20
+"""Integration steps per period of the vehicles' highest natural frequency."""
+
+
+def twin_dt_s(sc: Scenario, band_hz: float) -> float:
+    """Time step of the twin: :data:`BAND_STEPS` per period of ``band_hz`` and :data:`VEHICLE_STEPS` per period
+    of the vehicles' highest frequency, on a rate every sensor rate divides, s."""
+    from simulator.sensors import integration_rate_hz
+    from simulator.trains import place_vehicles
+
+    placed, _, _ = place_vehicles(sc)
+    f_veh = [float(f.max()) for v in placed if (f := v.model.natural_frequencies_hz()).size]
+    need = max([BAND_STEPS * band_hz, *(VEHICLE_STEPS * f for f in f_veh)])
+    return 1.0 / integration_rate_hz(need, [s.fs_hz for s in sc.sensors])
+
+
 def _with_track(sc: Scenario, path: str) -> Scenario:
     return dataclasses.replace(sc, track=dataclasses.replace(sc.track, profile="file", file=path))
 
@@ -169,7 +189,7 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
                   overlap: bool = True, track_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
                   axle_sensors: Sequence[str] = (), profile_wavelength_max_m: float = 40.0,
                   calibrate_to: tuple[NDArray[np.float64], float] | None = None,
-                  stiffness_factors: Sequence[float] = (1.0,)) -> TemplateBank:
+                  stiffness_factors: Sequence[float] = (1.0,), band_hz: float | None = None) -> TemplateBank:
     """Damage templates and nuisance directions of the twin at each speed.
 
     Parameters
@@ -196,6 +216,10 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
     calibrate_to
         ``(mean feature vector, mean speed)`` of the healthy passes: the twin's bending stiffness is
         calibrated to them first (:func:`calibrate_stiffness`); ``None``: the published value.
+    band_hz
+        The features' highest frequency (e.g. the low-pass at the fastest speed), Hz: the twin's time step
+        follows it (:func:`twin_dt_s`) instead of the highest bridge mode it keeps; ``None``: the simulator's
+        default step.
     stiffness_factors
         Each zone's template is computed with the twin's bending stiffness times each factor, and the bank
         holds them all (``K × len(stiffness_factors)`` templates, zone edges repeated): on rough track a
@@ -228,6 +252,8 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
         def scenario(v: float, factor: float = 1.0, *, track: bool = True, with_axles: bool = False) -> Scenario:
             extra = [a for a in axle_infos if a not in infos] if with_axles else []
             sc = twin_scenario(bridge, train, [*infos, *extra], speed_mps=v)
+            if band_hz is not None:
+                sc = dataclasses.replace(sc, solver=dataclasses.replace(sc.solver, dt_s=twin_dt_s(sc, band_hz)))
             sc = _with_track(sc, path) if track and track_profile is not None else sc
             return _with(sc, stiffness_factor=factor) if factor != 1.0 else sc
 

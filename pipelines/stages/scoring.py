@@ -89,6 +89,9 @@ def score_output(out: MethodOutput, baseline: Baseline | None, adapter: str) -> 
                     speed = getattr(out.features, "speed_mps", info.speed_mps)
                     indices["score"] = mb.score(indices["damage_index"], speed)
                     details["threshold_index"] = mb.threshold
+                if extra.get("in_range") is False:
+                    # the pass's covariates lie outside the healthy range: the threshold extrapolates
+                    details["decision"] = "out_of_range"
             except Exception as exc:  # noqa: BLE001 - reported in the result, the monitor keeps running
                 details["valid"] = False
                 details["error"] = details["reason"] = f"{type(exc).__name__}: {exc}"
