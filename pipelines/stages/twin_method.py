@@ -127,8 +127,20 @@ def twin_features(b: Bundle, cfg: MethodConfig, sel: Selection) -> TwinFeatures:
     by_name = {s.name: s for s in b.train.sensors}
     body = tuple(n for n in sel.sensors if by_name.get(n) is None or not (by_name[n].dof or "").startswith("axle"))
     axles = tuple(n for n in sel.sensors if n not in body)
-    prof = profile_features(b, sensors=body + axles if p.axle_features else body, wavelength_min_m=p.wavelength_min_m,
-                            before_m=p.before_m, after_m=p.after_m, covariates=_measured_covariates(b, body))
+    names = body + axles if p.axle_features else body
+    cov = _measured_covariates(b, body)
+    prof = None
+    # A pass that starts on the bridge (no approach) or ends at its end has no record before / after it:
+    # the profile then starts / ends at the bridge (the same for every pass of such a layout).
+    for before, after in ((p.before_m, p.after_m), (0.0, p.after_m), (p.before_m, 0.0), (0.0, 0.0)):
+        try:
+            prof = profile_features(b, sensors=names, wavelength_min_m=p.wavelength_min_m, before_m=before,
+                                    after_m=after, covariates=cov)
+            break
+        except ValueError as exc:
+            if "covers positions" not in str(exc) or (before, after) == (0.0, 0.0):
+                raise
+    assert prof is not None
     axle = None
     if axles and p.track != "smooth":
         from shm.damage.track_estimate import axle_curvature
@@ -167,9 +179,13 @@ def _bank(fs: list[TwinFeatures], p: TwinParams) -> Any:
     lo, hi = _speed_range([f.speed_mps for f in fs])
     n_pos = f0.profile.position_m.shape[0]
 
+    edges = f0.bridge.span_edges_m()
+    before = max(0.0, float(edges[0] - f0.profile.position_m[0]))
+    after = max(0.0, float(f0.profile.position_m[-1] - edges[-1]))
+
     def feats(b: Bundle) -> Any:
         v = profile_features(b, sensors=f0.profile.sensors, wavelength_min_m=p.wavelength_min_m,
-                             before_m=p.before_m, after_m=p.after_m).vector
+                             before_m=before + 1e-9, after_m=after + 1e-9).vector
         if v.shape[0] != len(f0.profile.sensors) * n_pos:
             raise ValueError(f"the twin's profile has {v.shape[0]} values, the passes' "
                              f"{len(f0.profile.sensors) * n_pos}")

@@ -269,11 +269,12 @@ def _spiked_precision(cov: NDArray[np.float64], sigma2: float, k: int, x: NDArra
 
 
 def _design(cov: Mapping[str, float] | Mapping[str, NDArray[np.float64]], names: Sequence[str],
-            centre: NDArray[np.float64], scale: NDArray[np.float64], speed_degree: int) -> NDArray[np.float64]:
-    """Design matrix ``[1, z_v, z_v², …, z_other…]`` of standardised covariates (rows = passes)."""
+            centre: NDArray[np.float64], scale: NDArray[np.float64], speed_degree: int,
+            n_rows: int = 1) -> NDArray[np.float64]:
+    """Design matrix ``[1, z_v, z_v², …, z_other…]`` of standardised covariates (``n_rows`` rows = passes)."""
     cols = [np.asarray(cov[k], dtype=np.float64) for k in names]
     z = [(c - centre[i]) / scale[i] for i, c in enumerate(cols)]
-    n = np.atleast_1d(z[0]).shape[0] if z else 1
+    n = np.atleast_1d(z[0]).shape[0] if z else n_rows
     out = [np.ones(n)]
     for i, k in enumerate(names):
         zi = np.atleast_1d(z[i])
@@ -395,7 +396,7 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
         names.remove("speed_mps")
         centre, scale = (np.array([float(np.mean(cols[k])) for k in names]),
                          np.array([float(np.std(cols[k])) for k in names]))
-    x = _design(cols, names, centre, scale, deg)
+    x = _design(cols, names, centre, scale, deg, n_rows=n)
     coef = np.asarray(np.linalg.lstsq(x, y, rcond=None)[0], dtype=np.float64)
     res = y - x @ coef
     check_choice(covariance, "covariance", ("spiked", "ledoit_wolf"))

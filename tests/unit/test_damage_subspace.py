@@ -162,3 +162,12 @@ def test_profile_features_map_time_to_the_vehicle_position() -> None:
     np.testing.assert_allclose(f.profiles[0], np.sin(2 * np.pi * f.position_m / 6.0), atol=2e-3)
     with pytest.raises(ValueError, match="covers positions"):
         profile_features(b, sensors=["body"], after_m=30.0)
+
+
+def test_reference_without_covariates_is_the_healthy_mean() -> None:
+    rng = np.random.default_rng(6)
+    t, nuis = _templates(rng)
+    fs = _passes(rng, 8, nuis)
+    ref = fit_subspace_reference(fs, _bank(t, nuis), covariates=())
+    assert ref.covariate_names == ()
+    np.testing.assert_allclose(ref.expected({}), np.mean([f.vector for f in fs], axis=0), atol=1e-12)
