@@ -43,7 +43,7 @@ def test_promtool_accepts_the_rules(exported: Path) -> None:
 
 @needs_promtool
 def test_promtool_fires_the_generated_alert_on_the_alarm_state(exported: Path, tmp_path: Path) -> None:
-    desc = ("Mexican-hat CWT index of the leading vehicle's contact-point acceleration (Bowe et al. 2015) against "
+    desc = ("Drop of the deck's free-vibration frequency (spectral peak of the leaving window) against "
             "the healthy baseline: score > {} for 2 consecutive "
             "pass(es); clears after 2 pass(es) past the level by 0.1.")
     test = tmp_path / "alerts_test.yml"
@@ -54,25 +54,25 @@ evaluation_interval: 1m
 tests:
   - interval: 1m
     input_series:
-      - series: 'shm_alarm_level{{bridge_id="B1", rule="cwt_damage"}}'
+      - series: 'shm_alarm_level{{bridge_id="B1", rule="if_damage"}}'
         values: '0 0 1 2 2'
     alert_rule_test:
       - eval_time: 1m
-        alertname: ShmCwtDamageAlarm
+        alertname: ShmIfDamageAlarm
         exp_alerts: []
       - eval_time: 2m
-        alertname: ShmCwtDamageWarning
+        alertname: ShmIfDamageWarning
         exp_alerts:
-          - exp_labels: {{severity: warning, site: demo, rule: cwt_damage, method: cwt, metric: score, bridge_id: B1}}
+          - exp_labels: {{severity: warning, site: demo, rule: if_damage, method: if, metric: score, bridge_id: B1}}
             exp_annotations:
-              summary: "cwt/score warning on bridge B1"
+              summary: "if/score warning on bridge B1"
               description: "{desc.format(0.8)}"
       - eval_time: 4m
-        alertname: ShmCwtDamageAlarm
+        alertname: ShmIfDamageAlarm
         exp_alerts:
-          - exp_labels: {{severity: critical, site: demo, rule: cwt_damage, method: cwt, metric: score, bridge_id: B1}}
+          - exp_labels: {{severity: critical, site: demo, rule: if_damage, method: if, metric: score, bridge_id: B1}}
             exp_annotations:
-              summary: "cwt/score alarm on bridge B1"
+              summary: "if/score alarm on bridge B1"
               description: "{desc.format(1.0)}"
 """)
     res = subprocess.run([str(PROMTOOL), "test", "rules", str(test)], capture_output=True, text=True, timeout=60)
