@@ -217,7 +217,7 @@ def test_alarm_rules_naming_nothing_the_pipeline_produces_are_refused(recs: tupl
                                                                       tmp_path: Path, field: str, bad: str,
                                                                       allowed: str) -> None:
     r, baseline = recs
-    text = ALARMS.read_text().replace(f'{field} = "{"twin" if field == "method" else "score"}"', f'{field} = "{bad}"', 1)
+    text = ALARMS.read_text().replace(f'{field} = "{"if" if field == "method" else "score"}"', f'{field} = "{bad}"', 1)
     alarms = tmp_path / "alarms.toml"
     alarms.write_text(text)
     cfg = tmp_path / "p.toml"
@@ -228,7 +228,7 @@ def test_alarm_rules_naming_nothing_the_pipeline_produces_are_refused(recs: tupl
         runs.append(("monitor", "--config", str(cfg), "--baseline", str(baseline)))
     for args, res in zip(runs, shm_all(*runs), strict=True):
         assert res.returncode == 2, (args, res.stderr)
-        assert len(res.stderr.strip().splitlines()) == 1 and "twin_damage" in res.stderr and allowed in res.stderr, \
+        assert len(res.stderr.strip().splitlines()) == 1 and "if_damage" in res.stderr and allowed in res.stderr, \
             res.stderr
 
 

@@ -74,3 +74,21 @@ def test_bad_alarm_config_names_file_and_key(tmp_path: Path, text: str, key: str
     with pytest.raises(ConfigError) as exc:
         load_alarm_config(path)
     assert exc.value.key == key and reason in exc.value.reason and str(path) in str(exc.value)
+
+
+def test_shipped_alarm_files_name_only_what_the_default_pipeline_produces() -> None:
+    """Oracle: the rule check of every command that loads rules (a rule naming no method or metric of the
+    pipeline is refused), on the alarm files the project ships."""
+    from pathlib import Path
+
+    from pipelines.config import load_pipeline_config
+    from pipelines.rulecheck import check_rules
+    from shm.alarms import load_alarm_config
+
+    root = Path(__file__).resolve().parents[2]
+    cfg = load_pipeline_config(root / "configs" / "pipelines" / "default.toml")
+    for name in ("default.toml", "drive_by.toml", "strict.toml"):
+        path = root / "configs" / "alarms" / name
+        check_rules(load_alarm_config(path), cfg, file=str(path))
+    rules = {r.name for r in load_alarm_config(root / "configs" / "alarms" / "drive_by.toml").rules}
+    assert {"twin_damage", "twin_fleet", "if_damage", "cadr_damage"} <= rules
