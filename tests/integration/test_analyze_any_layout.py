@@ -140,7 +140,7 @@ def own(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path]
 
 def test_baseline_learns_every_method_from_the_auto_selected_sensors(own: tuple[DemoRecordings, Path]) -> None:
     bl = load_baseline(own[1])
-    assert set(bl.methods) == {"cwt", "cwt_band", "if", "cadr", "tsm"}
+    assert set(bl.methods) == {"cwt", "cwt_band", "if", "cadr", "tsm", "twin"}
     assert all(mb.n_passes == 8 for mb in bl.methods.values())
     assert list(bl.methods["cadr"].reference.sensor_x_m) == sorted(ROTATIONS.values())
     assert bl.methods["cadr"].sensors == tuple(sorted(ROTATIONS, key=ROTATIONS.__getitem__))
