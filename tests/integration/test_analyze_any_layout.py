@@ -188,7 +188,7 @@ def test_results_name_the_sensors_each_method_used(own: tuple[DemoRecordings, Pa
     by_x = tuple(sorted(ROTATIONS, key=ROTATIONS.__getitem__))
     assert used == {"cwt": ("lead_car_z",), "cwt_band": ("lead_car_z", "trail_car_z"), "if": ("girder_acc_m",),
                     "cadr": by_x,
-                    "tsm": ("lead_car_z", "trail_car_z"),
+                    "tsm": ("lead_car_z", "trail_car_z"), "twin": ("lead_car_z", "trail_car_z"),
                     "peaks": ("girder_acc_q", "girder_acc_m", "lead_car_z", "trail_car_z")}
 
 

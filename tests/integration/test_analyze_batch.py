@@ -45,7 +45,7 @@ def baseline_file(recs: DemoRecordings, tmp_path_factory: pytest.TempPathFactory
 
 def test_baseline_file_has_every_method_with_a_reference(baseline_file: Path) -> None:
     bl = load_baseline(baseline_file)
-    assert set(bl.methods) == {"cwt", "cwt_band", "if", "cadr", "tsm"}
+    assert set(bl.methods) == {"cwt", "cwt_band", "if", "cadr", "tsm", "twin"}
     for mb in bl.methods.values():
         assert mb.n_passes == 8 and mb.threshold > mb.mean
 
@@ -60,7 +60,7 @@ def test_analyze_cli_table_plots_and_alarms(shm_exe: list[str], recs: DemoRecord
     table = pd.read_parquet(out_pq)
     assert list(table.columns[:2]) == ["file", "pass_id"] and set(REQUIRED) <= set(table.columns)
     assert table["pass_id"].nunique() == recs.n_day_passes
-    assert set(table["method"]) == {"cwt", "cwt_band", "if", "cadr", "tsm", "peaks"}
+    assert set(table["method"]) == {"cwt", "cwt_band", "if", "cadr", "tsm", "peaks", "twin"}
     healthy = table[table["t_ns"] < recs.onset_ns]
     damaged = table[table["t_ns"] >= recs.onset_ns]
     assert (healthy["alarm"] != "alarm").all()

@@ -15,13 +15,19 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from shm.io import Alarm, OdometryBlock, Result, SampleBlock, decode, encode
+from shm.io.limits import MAX_T_NS
 from shm.io.schemas import file_descriptor_set
 from shm.meta import AxleEvent, BridgeInfo, Odometry, SensorInfo, TrainInfo, Truth, VehicleInfo
 
 names = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=12)
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 fs = st.floats(min_value=1e-3, max_value=1e6, allow_nan=False)
-i64 = st.integers(-(2**63), 2**63 - 1)
+# Inside the validation boundary (shm/io/limits.py): messages beyond it are refused at decode, which
+# tests/unit/test_io_hostile.py checks; here a round trip of a plausible message must be the identity.
+i64 = st.integers(-MAX_T_NS, MAX_T_NS)
+lengths = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
+spans = st.floats(min_value=0.5, max_value=1e3, allow_nan=False)
+ints = st.integers(-(2**53), 2**53)
 
 
 def _pb_class():  # type: ignore[no-untyped-def]
@@ -72,25 +78,27 @@ def test_odometry_round_trip(n: int, seq: int, train: str, data: st.DataObject) 
 
 num_map = st.dictionaries(names, finite, max_size=4)
 sensor = st.builds(SensorInfo, name=names, on=st.sampled_from(["bridge", "vehicle"]), quantity=names, unit=names,
-                   fs_hz=fs, x_m=st.none() | finite, vehicle=st.none() | st.integers(0, 9),
+                   fs_hz=fs, x_m=st.none() | lengths, vehicle=st.none() | st.integers(0, 9),
                    dof=st.none() | names)
 messages = st.one_of(
     st.builds(AxleEvent, bridge_id=names, t_ns=i64, axle=st.integers(0, 400), span=st.integers(0, 9),
               kind=st.sampled_from(["enter", "leave"]), train_id=names),
     st.builds(Result, bridge_id=names, method=names, pass_id=names, t_ns=i64, indices=num_map,
-              location_m=st.none() | finite, train_id=names, details=st.dictionaries(names, st.integers())),
+              location_m=st.none() | lengths, train_id=names, details=st.dictionaries(names, ints)),
     st.builds(Alarm, bridge_id=names, rule=names, index=names, value=finite, threshold=finite, level=names,
               state=names, pass_id=names, t_ns=i64),
-    st.builds(Truth, run_id=names, seed=st.integers(0, 2**32), scenario=st.dictionaries(names, st.integers()),
+    st.builds(Truth, run_id=names, seed=st.integers(0, 2**32), scenario=st.dictionaries(names, ints),
               damage=st.lists(num_map, max_size=3).map(tuple), pass_index=st.integers(0, 100),
               operational=num_map),
-    st.builds(BridgeInfo, bridge_id=names, spans_m=st.lists(finite, max_size=4).map(tuple),
-              continuous=st.booleans(), chainage_m=finite, sensors=st.lists(sensor, max_size=3).map(tuple),
+    st.builds(BridgeInfo, bridge_id=names, spans_m=st.lists(spans, min_size=1, max_size=4).map(tuple),
+              continuous=st.booleans(), chainage_m=lengths, sensors=st.lists(sensor, max_size=3).map(tuple),
               properties=num_map),
     st.builds(TrainInfo, train_id=names,
               vehicles=st.lists(st.builds(VehicleInfo, index=st.integers(0, 20), model=names,
-                                          axle_offsets_m=st.lists(finite, max_size=4).map(tuple),
-                                          parameters=num_map, instrumented=st.booleans()), max_size=3).map(tuple),
+                                          axle_offsets_m=st.lists(st.floats(0, 1e3), min_size=1,
+                                                                  max_size=4).map(tuple),
+                                          parameters=num_map, instrumented=st.booleans()),
+                              min_size=1, max_size=3).map(tuple),
               sensors=st.lists(sensor, max_size=3).map(tuple), name=names),
 )
 
