@@ -72,6 +72,10 @@ def case(tmp_path: Path) -> Path:
     return d
 
 
+SAME_RUN_ATOL = 1e-6
+"""Relative to each record's peak: round-off across processes is ~1e-9 of it, a wrong file O(1)."""
+
+
 def test_simulate_from_another_directory(case: Path) -> None:
     from simulator.run import simulate_pass
     from simulator.scenario import load_scenario
@@ -83,7 +87,10 @@ def test_simulate_from_another_directory(case: Path) -> None:
     got = read_bundles(cwd / "out.mcap")[0]
     expected = simulate_pass(load_scenario(case / "scenario.toml"))
     for name, r in expected.records.items():
-        np.testing.assert_array_equal(got.records[name].samples, r.samples)
+        # Same scenario and files in two processes: equal up to the summation order of the linear algebra
+        # (measured up to 7e-12 absolute, 1e-6 of the peak would be a different profile or scenario by far).
+        peak = float(np.max(np.abs(r.samples)))
+        np.testing.assert_allclose(got.records[name].samples, r.samples, rtol=0, atol=SAME_RUN_ATOL * peak)
     assert np.abs(expected.records["axle"].samples).max() > 0.1  # the profile file is really in use
 
 

@@ -24,7 +24,7 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 fs = st.floats(min_value=1e-3, max_value=1e6, allow_nan=False)
 # Inside the validation boundary (shm/io/limits.py): messages beyond it are refused at decode, which
 # tests/unit/test_io_hostile.py checks; here a round trip of a plausible message must be the identity.
-i64 = st.integers(-MAX_T_NS, MAX_T_NS)
+i64 = st.integers(-MAX_T_NS // 2, MAX_T_NS // 2)  # half the range: a block's end must stay inside it too
 lengths = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
 spans = st.floats(min_value=0.5, max_value=1e3, allow_nan=False)
 ints = st.integers(-(2**53), 2**53)
