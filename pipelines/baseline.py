@@ -180,11 +180,11 @@ def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_ala
     model = dmb.fit_baseline({"damage_index": loo[ok]}, cov, false_alarm_rate=false_alarm_rate,
                              tails={"damage_index": "upper"})
     fleet = None
-    if ad.pooled:
+    if ad.fleet_passes is not None:
         from shm.damage.subspace import fleet_calibration
 
-        passes = int(cfg.params.get("fleet_passes", 10))
-        fleet = fleet_calibration(np.asarray(zone_stats)[ok], passes=passes, false_alarm_rate=false_alarm_rate)
+        fleet = fleet_calibration(np.asarray(zone_stats)[ok], passes=ad.fleet_passes(cfg),
+                                  false_alarm_rate=false_alarm_rate)
     return MethodBaseline(cfg.name, cfg.adapter, ref, model, tuple(float(v) for v in loo),
                           tuple(float(v) for v in speed), tuple(sensors), fleet)
 

@@ -42,7 +42,7 @@ from pipelines.config import MethodConfig
 from pipelines.items import MethodOutput, PassData
 from pipelines.selection import Selection, SensorSelectionError, select_sensors
 from pipelines.stage import Stage
-from pipelines.stages.twin_method import twin_features, twin_index, twin_reference
+from pipelines.stages.twin_method import twin_features, twin_index, twin_params, twin_reference
 from shm.bundle import Bundle
 from shm.config import bind, param
 
@@ -62,8 +62,15 @@ class MethodAdapter:
     index: Callable[..., IndexOut]
     """``index(features, reference, config=None)``."""
     reference_type: type | None = None
-    pooled: bool = False
-    """The index reports per-zone statistics (``details["zone_statistics"]``) that a fleet score pools."""
+    fleet_passes: Callable[[MethodConfig], int] | None = None
+    """For indices that report per-zone statistics (``details["zone_statistics"]``): the number of passes a
+    fleet score pools, from the method's config; ``None``: no fleet score."""
+
+    @property
+    def pooled(self) -> bool:
+        """Whether a fleet score pools this method's zone statistics."""
+        return self.fleet_passes is not None
+
     reuses_reference: bool = False
     """``reference(features_list, config, prior=ref)`` reuses the expensive part of ``ref`` (a reference of
     a superset of the passes): ``shm baseline``'s leave-one-out refits pass it."""
@@ -396,7 +403,8 @@ METHODS: dict[str, MethodAdapter] = {
     "cadr": MethodAdapter(_cadr_features, _cadr_reference, _cadr_index),
     "tsm": MethodAdapter(_tsm_features, _tsm_reference, _tsm_index, TSMReference),
     "peaks": MethodAdapter(_peaks_features, None, _peaks_index),
-    "twin": MethodAdapter(twin_features, twin_reference, twin_index, pooled=True, reuses_reference=True),
+    "twin": MethodAdapter(twin_features, twin_reference, twin_index,
+                          fleet_passes=lambda cfg: twin_params(cfg).fleet_passes, reuses_reference=True),
 }
 
 

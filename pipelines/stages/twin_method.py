@@ -25,7 +25,6 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
-from importlib.metadata import entry_points
 from typing import Any, Literal
 
 import numpy as np
@@ -154,11 +153,12 @@ def twin_features(b: Bundle, cfg: MethodConfig, sel: Selection) -> TwinFeatures:
 
 
 def _twin_builder(name: str) -> Callable[..., Any]:
-    eps = [e for e in entry_points(group="shm.twins") if e.name == name]
-    if not eps:
-        known = ", ".join(sorted(e.name for e in entry_points(group="shm.twins"))) or "none installed"
-        raise ValueError(f"no digital twin {name!r} in the shm.twins entry points ({known})")
-    return eps[0].load()  # type: ignore[no-any-return]
+    from shm.plugins import load_plugin
+
+    try:
+        return load_plugin("shm.twins", name, what="digital twin")  # type: ignore[no-any-return]
+    except LookupError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def _speed_range(speeds: list[float]) -> tuple[float, float]:

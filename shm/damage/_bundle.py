@@ -11,7 +11,7 @@ from shm.damage.segmentation import PassWindows, from_axle_events, from_odometry
 from shm.meta import SensorInfo
 from shm.record import Record
 
-__all__ = ["nominal_band_hz", "pass_windows", "record_on_grid", "sensor_info"]
+__all__ = ["lowpass_in_wavelength", "nominal_band_hz", "pass_windows", "record_on_grid", "sensor_info"]
 
 
 def sensor_info(bundle: Bundle, name: str) -> SensorInfo:
@@ -68,6 +68,29 @@ def record_on_grid(values: NDArray[np.float64], t_ns: NDArray[np.int64], windows
     if v.ndim == 1:
         return np.interp(grid_m, xs, v)
     return np.stack([np.interp(grid_m, xs, row) for row in v])
+
+
+def lowpass_in_wavelength(record: Record, windows: PassWindows, *, wavelength_min_m: float
+                          ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+    """``record``'s samples low-passed (zero-phase Butterworth, order 4) at ``v / wavelength_min_m`` Hz (``v``
+    the traverse speed; skipped when that is above 0.45 × the sampling rate), their times (ns) and the
+    reference point's positions (m): a cut in wavelength keeps passes at different speeds comparable.
+
+    Raises
+    ------
+    ValueError
+        If the record is shorter than 32 samples or not finite.
+    """
+    from shm.dsp.filters import butter_sos, filtfilt
+
+    x = np.asarray(record.samples, dtype=np.float64)
+    if x.ndim != 1 or x.shape[0] < 32 or not np.all(np.isfinite(x)):
+        raise ValueError(f"record {record.stream!r} is too short or not finite")
+    f_cut = windows.speed_mps / wavelength_min_m
+    if f_cut < 0.45 * record.fs_hz:
+        x = filtfilt(x, sos=butter_sos(fs_hz=record.fs_hz, f_high_hz=f_cut, order=4))
+    t_ns = record.t0_ns + np.round(np.arange(x.shape[0]) * 1e9 / record.fs_hz).astype(np.int64)
+    return x, t_ns, windows.position_m(t_ns)
 
 
 def check_record(record: Record, windows: PassWindows) -> None:

@@ -43,9 +43,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shm.bundle import Bundle
-from shm.damage._bundle import pass_windows, record_on_grid, sensor_info
+from shm.damage._bundle import lowpass_in_wavelength, pass_windows, record_on_grid, sensor_info
 from shm.dsp._checks import check_choice
-from shm.dsp.filters import butter_sos, filtfilt
 
 __all__ = [
     "FleetCalibration",
@@ -58,6 +57,7 @@ __all__ = [
     "ledoit_wolf",
     "pooled_statistic",
     "profile_features",
+    "SpikedCovariance",
     "spiked_covariance",
     "subspace_statistic",
 ]
@@ -140,14 +140,7 @@ def profile_features(bundle: Bundle, *, sensors: Sequence[str], wavelength_min_m
         if i == 0:
             n = int(math.floor((win.length_m + before_m + after_m) / dx)) + 1
             grid = np.asarray(win.x_start_m - before_m + dx * np.arange(n), dtype=np.float64)
-        x = np.asarray(rec.samples, dtype=np.float64)
-        if x.ndim != 1 or x.shape[0] < 32 or not np.all(np.isfinite(x)):
-            raise ValueError(f"record {name!r} is too short or not finite")
-        f_cut = win.speed_mps / wavelength_min_m
-        if f_cut < 0.45 * rec.fs_hz:
-            x = filtfilt(x, sos=butter_sos(fs_hz=rec.fs_hz, f_high_hz=f_cut, order=4))
-        t_ns = rec.t0_ns + np.round(np.arange(x.shape[0]) * 1e9 / rec.fs_hz).astype(np.int64)
-        pos = win.position_m(t_ns)
+        x, t_ns, pos = lowpass_in_wavelength(rec, win, wavelength_min_m=wavelength_min_m)
         if pos[0] > grid[0] + dx or pos[-1] < grid[-1] - dx:
             raise ValueError(f"record {name!r} covers positions [{pos[0]:.1f}, {pos[-1]:.1f}] m, the profile "
                              f"needs [{grid[0]:.1f}, {grid[-1]:.1f}] m (before_m / after_m too long for the pass "
@@ -225,16 +218,42 @@ def ledoit_wolf(x: NDArray[np.float64], /) -> tuple[NDArray[np.float64], float]:
     return delta * mu * np.eye(p) + (1 - delta) * s, delta
 
 
+@dataclass(frozen=True)
+class SpikedCovariance:
+    """``Σ = σ²·I + V (Λ − σ²) Vᵀ``: white noise ``σ²`` plus ``k`` principal directions ``V`` (rows) with
+    their sample variances ``Λ`` (see :func:`spiked_covariance`)."""
+
+    sigma2: float
+    directions: NDArray[np.float64]
+    variances: NDArray[np.float64]
+
+    @property
+    def k(self) -> int:
+        """Number of spikes."""
+        return int(self.directions.shape[0])
+
+    def covariance(self) -> NDArray[np.float64]:
+        """The dense ``Σ``, shape ``(p, p)``."""
+        v = self.directions
+        return np.asarray(self.sigma2 * np.eye(v.shape[1]) + (v.T * (self.variances - self.sigma2)) @ v)
+
+    def precision(self) -> NDArray[np.float64]:
+        """``Σ⁻¹ = (I − V diag(1 − σ²/Λ) Vᵀ) / σ²`` (closed form, no dense inverse)."""
+        v = self.directions
+        return np.asarray((np.eye(v.shape[1]) - (v.T * (1.0 - self.sigma2 / self.variances)) @ v) / self.sigma2,
+                          dtype=np.float64)
+
+
 def spiked_covariance(x: NDArray[np.float64], /, *, dof: int | None = None,
-                      max_spikes: int | None = None) -> tuple[NDArray[np.float64], float, int]:
-    """Covariance ``σ²·I + V (Λ − σ²) Vᵀ`` of residual rows ``x`` (shape ``(n, p)``): white noise plus the
-    principal directions whose sample variance clears the Marchenko–Pastur edge ``σ²(1 + √(p/ν))²``.
+                      max_spikes: int | None = None) -> SpikedCovariance:
+    """White noise plus the principal directions of residual rows ``x`` (shape ``(n, p)``) whose sample
+    variance clears the Marchenko–Pastur edge ``σ²(1 + √(p/ν))²``.
 
     ``ν`` (``dof``, default ``n``) is the residuals' degrees of freedom. ``σ²`` is the energy left outside
     the ``k`` spikes per remaining degree of freedom; ``k`` and ``σ²`` are iterated to a fixed point. In a
     few passes and many features, the shrunk sample covariance underestimates the noise outside the span
     of the passes; this model keeps the noise floor and the few strong nuisance directions (the spiked
-    model of Johnstone 2001). Returns the covariance, ``σ²`` and ``k``.
+    model of Johnstone 2001).
     """
     x = np.asarray(x, dtype=np.float64)
     n, p = x.shape
@@ -252,20 +271,7 @@ def spiked_covariance(x: NDArray[np.float64], /, *, dof: int | None = None,
         if k_new == k:
             break
         k = k_new
-    v = vt[:k]
-    cov = sigma2 * np.eye(p) + (v.T * (lam[:k] - sigma2)) @ v
-    return cov, sigma2, k
-
-
-def _spiked_precision(cov: NDArray[np.float64], sigma2: float, k: int, x: NDArray[np.float64],
-                      dof: int) -> NDArray[np.float64]:
-    """``Σ⁻¹ = (I − V diag(1 − σ²/λ) Vᵀ) / σ²`` of :func:`spiked_covariance` (no dense inverse)."""
-    if k == 0:
-        return np.eye(cov.shape[0]) / sigma2
-    _, sv, vt = np.linalg.svd(x, full_matrices=False)
-    lam = sv[:k] ** 2 / dof
-    v = vt[:k]
-    return np.asarray((np.eye(cov.shape[0]) - (v.T * (1.0 - sigma2 / lam)) @ v) / sigma2, dtype=np.float64)
+    return SpikedCovariance(sigma2, np.asarray(vt[:k]), np.asarray(lam[:k]))
 
 
 def _design(cov: Mapping[str, float] | Mapping[str, NDArray[np.float64]], names: Sequence[str],
@@ -402,8 +408,7 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
     check_choice(covariance, "covariance", ("spiked", "ledoit_wolf"))
     dof = max(n - x.shape[1], 2)
     if covariance == "spiked":
-        sigma, sigma2, k = spiked_covariance(res, dof=dof)
-        prec = _spiked_precision(sigma, sigma2, k, res, dof)
+        prec = spiked_covariance(res, dof=dof).precision()
         shrink = 0.0
     else:
         sigma, shrink = ledoit_wolf(res * math.sqrt(n / max(n - x.shape[1], 1)))

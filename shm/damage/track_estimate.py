@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shm.bundle import Bundle
-from shm.damage._bundle import pass_windows, record_on_grid, sensor_info
+from shm.damage._bundle import lowpass_in_wavelength, pass_windows, record_on_grid, sensor_info
 from shm.dsp.filters import butter_sos, filtfilt
 
 __all__ = ["AxleCurvature", "axle_curvature", "profile_from_curvature"]
@@ -72,14 +72,7 @@ def axle_curvature(bundle: Bundle, *, sensors: Sequence[str], x_start_m: float, 
             raise ValueError(f"sensor {name!r} is not an axle accelerometer")
         rec = bundle.record(name)
         win = pass_windows(bundle, info)
-        x = np.asarray(rec.samples, dtype=np.float64)
-        if x.shape[0] < 32 or not np.all(np.isfinite(x)):
-            raise ValueError(f"record {name!r} is too short or not finite")
-        f_cut = win.speed_mps / (2 * dx_m)
-        if f_cut < 0.45 * rec.fs_hz:
-            x = filtfilt(x, sos=butter_sos(fs_hz=rec.fs_hz, f_high_hz=f_cut, order=4))
-        t_ns = rec.t0_ns + np.round(np.arange(x.shape[0]) * 1e9 / rec.fs_hz).astype(np.int64)
-        pos = win.position_m(t_ns)
+        x, t_ns, pos = lowpass_in_wavelength(rec, win, wavelength_min_m=2 * dx_m)
         row = record_on_grid(x, t_ns, win, grid) / win.speed_mps**2
         row[(grid < pos.min()) | (grid > pos.max())] = np.nan
         rows.append(row)

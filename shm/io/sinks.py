@@ -37,10 +37,7 @@ def load_sink(name: str, **options: Any) -> Sink:
     LookupError
         No such sink (the message lists the installed ones).
     """
-    eps = {ep.name: ep for ep in entry_points(group=GROUP)}
-    if name not in eps:
-        raise LookupError(f"no output sink {name!r} in entry-point group {GROUP!r}; installed: "
-                          f"{', '.join(sorted(eps)) or 'none'}")
-    factory = eps[name].load()
-    sink: Sink = factory(**options)
+    from shm.plugins import load_plugin
+
+    sink: Sink = load_plugin(GROUP, name, what="output sink")(**options)
     return sink

@@ -75,11 +75,12 @@ def test_spiked_covariance_recovers_noise_floor_and_spikes() -> None:
     n, p, sigma = 60, 200, 0.3
     v = np.linalg.qr(rng.standard_normal((p, 3)))[0].T
     x = rng.standard_normal((n, 3)) * np.array([5.0, 3.0, 2.0]) @ v + sigma * rng.standard_normal((n, p))
-    cov, s2, k = spiked_covariance(x)
-    assert k == 3
+    model = spiked_covariance(x)
+    assert model.k == 3
     # The noise floor from (n - k) * p residual degrees of freedom: relative sampling error ~ sqrt(2 / (n p)).
-    assert math.sqrt(s2) == pytest.approx(sigma, rel=0.05)
-    assert cov.shape == (p, p)
+    assert math.sqrt(model.sigma2) == pytest.approx(sigma, rel=0.05)
+    # The closed-form precision is the inverse of the covariance (a law of the Woodbury identity).
+    np.testing.assert_allclose(model.precision() @ model.covariance(), np.eye(p), atol=1e-9)
 
 
 def test_healthy_zone_statistics_are_standard_normal_and_damage_shifts_by_d_prime() -> None:
