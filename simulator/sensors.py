@@ -20,7 +20,6 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import firwin, resample_poly, upfirdn
 
 __all__ = ["ResampleEnd", "ResampleState", "StreamResampler", "add_noise", "integration_rate_hz", "rate_ratio",
            "resample"]
@@ -49,6 +48,8 @@ def resample(x: NDArray[np.float64], /, *, fs_in_hz: float, fs_out_hz: float) ->
     r = rate_ratio(fs_out_hz, fs_in_hz)
     if r == 1:
         return np.array(x, dtype=float)
+    from scipy.signal import resample_poly  # not at module level: scipy.signal costs ~1 s of start-up
+
     h = _antialias(r.numerator, r.denominator)
     return np.asarray(resample_poly(np.asarray(x, float), r.numerator, r.denominator, window=h, padtype="line"),
                       float)
@@ -57,6 +58,8 @@ def resample(x: NDArray[np.float64], /, *, fs_in_hz: float, fs_out_hz: float) ->
 @lru_cache(maxsize=64)
 def _antialias(up: int, down: int) -> NDArray[np.float64]:
     """scipy's default resample_poly filter (Kaiser β = 5, 20·max(up, down) + 1 taps), designed once per ratio."""
+    from scipy.signal import firwin
+
     m = max(up, down)
     h = firwin(20 * m + 1, 1.0 / m, window=("kaiser", 5.0))
     h.setflags(write=False)
@@ -114,6 +117,8 @@ def _fir(plan: _Plan, buf: NDArray[np.float64], start: int, j0: int, j1: int) ->
     if s0 < start:
         seg = np.concatenate([np.zeros(start - s0), seg])
     m0 = j0 + plan.pre - s0 * up // down
+    from scipy.signal import upfirdn
+
     return np.asarray(upfirdn(plan.hp, seg, up, down)[m0: m0 + j1 - j0], dtype=float)
 
 

@@ -17,10 +17,9 @@ import logging
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from shm.bundle import Bundle
@@ -35,6 +34,9 @@ from shm.io.topics import key_matches, parse_topic
 from shm.meta import AxleEvent, BridgeInfo, Odometry, TrainInfo, Truth
 from shm.record import Record
 from shm.timebase import NS_PER_S
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Recording", "load_recording", "read_bundle", "read_bundles", "read_frames"]
 
@@ -391,6 +393,8 @@ def read_frames(path: str | os.PathLike[str], *, topics: Sequence[str] | None = 
     ``frame.attrs`` holds ``topic``, ``quantity``, ``unit`` and ``fs_hz``. Only real samples appear
     (no NaN between passes). Frames without rows are left out.
     """
+    import pandas as pd  # here, not at module level: only frames need it (~0.6 s of start-up)
+
     rec = load_recording(path, topics=topics, start_ns=start_ns, end_ns=end_ns, skip_corrupt=skip_corrupt)
     lo = -(1 << 63) if start_ns is None else start_ns
     hi = (1 << 63) - 1 if end_ns is None else end_ns
