@@ -1,0 +1,77 @@
+"""Start-up: a command imports only what it uses (docs/performance.md, section "Start-up").
+
+Oracle: ``sys.modules`` of a fresh interpreter after importing what a command imports. Heavy modules
+that a command does not use are imported inside the functions that need them; this guards against a
+module-level import bringing them back (pandas and scipy.signal with scipy.stats cost ~0.6 s and
+~1.1 s of every ``shm simulate`` before they were made lazy).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+# Heavy packages, and what uses them: pandas (DataFrames: shm.io.read_frames, populations' index),
+# scipy.signal / scipy.stats (filters and resampling), numpy / scipy / numba (the simulator and the methods),
+# zenoh (the transport), matplotlib (plots).
+PARSER_ONLY_FORBIDDEN = ("numpy", "scipy", "pandas", "numba", "zenoh", "matplotlib", "mcap", "google.protobuf")
+SIMULATE_FORBIDDEN = ("pandas", "scipy.signal", "scipy.stats", "zenoh", "matplotlib")
+INFO_FORBIDDEN = ("pandas", "scipy", "numba", "zenoh", "matplotlib")
+
+# What `shm simulate SCENARIO --out FILE.mcap` imports (simulator/commands/simulate.py, _run and _stream).
+SIMULATE_MODULES = ("simulator.commands.simulate", "simulator.scenario", "simulator.checks", "shm.timebase",
+                    "shm.io.framing", "shm.io.mcap_write", "shm.io.pacing", "shm.io.sinks", "simulator.run",
+                    "simulator.streaming", "simulator.sensors", "simulator.irregularity")
+# What `shm info FILE.mcap` imports (shm/cli/info.py).
+INFO_MODULES = ("shm.cli.info", "shm.io.summary", "shm.io.mcap_read")
+
+_PROBE = """
+import importlib, json, sys
+for name in sys.argv[2:]:
+    importlib.import_module(name)
+if sys.argv[1] == "parser":
+    from shm.cli.main import build_parser
+    build_parser()
+print(json.dumps(sorted(sys.modules)))
+"""
+
+
+def loaded_modules(repo_root: Path, *modules: str, build_parser: bool = False) -> set[str]:
+    """Modules in ``sys.modules`` of a fresh interpreter after importing ``modules`` (and building the parser)."""
+    out = subprocess.run([sys.executable, "-c", _PROBE, "parser" if build_parser else "-", *modules],
+                         cwd=repo_root, capture_output=True, text=True, check=True, timeout=120)
+    return set(json.loads(out.stdout))
+
+
+def heavy(loaded: set[str], forbidden: tuple[str, ...]) -> list[str]:
+    """The forbidden packages (or subpackages) among ``loaded``."""
+    return sorted(f for f in forbidden if f in loaded or any(m.startswith(f + ".") for m in loaded))
+
+
+def test_parser_of_every_command_imports_no_heavy_package(repo_root: Path) -> None:
+    """``shm --help``, ``shm --version`` and every ``shm CMD --help`` build the parser and nothing else."""
+    loaded = loaded_modules(repo_root, "shm.cli.main", build_parser=True)
+    assert not heavy(loaded, PARSER_ONLY_FORBIDDEN)
+
+
+def test_simulate_imports_neither_pandas_nor_scipy_signal(repo_root: Path) -> None:
+    loaded = loaded_modules(repo_root, "shm.cli.main", *SIMULATE_MODULES)
+    assert "simulator.run" in loaded  # the probe imported the path it is meant to guard
+    assert not heavy(loaded, SIMULATE_FORBIDDEN)
+
+
+def test_info_imports_no_heavy_package(repo_root: Path) -> None:
+    loaded = loaded_modules(repo_root, "shm.cli.main", *INFO_MODULES)
+    assert not heavy(loaded, INFO_FORBIDDEN)
+
+
+@pytest.mark.parametrize("name", ["read_frames", "McapWriter", "SCHEMAS"])
+def test_shm_io_names_resolve_on_first_use(name: str) -> None:
+    import shm.io
+
+    assert getattr(shm.io, name) is not None
+    assert name in shm.io.__all__
