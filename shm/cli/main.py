@@ -25,8 +25,13 @@ COMMAND_ORDER = ("demo", "simulate", "sweep", "record", "replay", "monitor", "an
                  "info", "dashboards")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every registered subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser with every registered subcommand, or with ``command`` alone when it names one.
+
+    Loading a subcommand imports its module and what that module imports at its top, so ``shm simulate``
+    builds only the ``simulate`` parser (docs/performance.md, "Start-up"); ``shm --help`` and a name that
+    is not registered get them all (the list of commands, argparse's "invalid choice").
+    """
     parser = argparse.ArgumentParser(
         prog="shm",
         description="Drive-by structural health monitoring of railway bridges: simulate, stream, "
@@ -37,6 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     eps = {ep.name: ep for ep in entry_points(group="shm.commands")}
     names = [n for n in COMMAND_ORDER if n in eps] + sorted(set(eps) - set(COMMAND_ORDER))
+    if command in eps:
+        names = [command]
     for name in names:
         try:
             register = eps[name].load()
@@ -46,6 +53,20 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         register(sub)
     return parser
+
+
+_VERBOSE = re.compile(r"-v+|--verbose")
+
+
+def _command(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` when only ``-v`` / ``--verbose`` stand before it, else None: after
+    ``-h`` or ``--version`` the top-level parser acts before any subcommand and needs them all."""
+    for arg in argv:
+        if not arg.startswith("-"):
+            return arg
+        if not _VERBOSE.fullmatch(arg):
+            return None
+    return None
 
 
 def _subparser(parser: argparse.ArgumentParser, *names: str | None) -> argparse.ArgumentParser:
@@ -68,7 +89,7 @@ def _broken(name: str, exc: Exception):  # type: ignore[no-untyped-def]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``shm`` command line; returns the process exit code."""
-    parser = build_parser()
+    parser = build_parser(_command(sys.argv[1:] if argv is None else argv))
     args, extra = parser.parse_known_args(argv)
     if extra:  # name the subcommand's usage, not the top level's, for a flag the subcommand lacks
         sub = _subparser(parser, getattr(args, "command", None), getattr(args, "action", None))

@@ -33,16 +33,18 @@ _PROBE = """
 import importlib, json, sys
 for name in sys.argv[2:]:
     importlib.import_module(name)
-if sys.argv[1] == "parser":
+if sys.argv[1].startswith("parser"):
     from shm.cli.main import build_parser
-    build_parser()
+    build_parser(sys.argv[1].partition(":")[2] or None)
 print(json.dumps(sorted(sys.modules)))
 """
 
 
-def loaded_modules(repo_root: Path, *modules: str, build_parser: bool = False) -> set[str]:
-    """Modules in ``sys.modules`` of a fresh interpreter after importing ``modules`` (and building the parser)."""
-    out = subprocess.run([sys.executable, "-c", _PROBE, "parser" if build_parser else "-", *modules],
+def loaded_modules(repo_root: Path, *modules: str, build_parser: bool = False, command: str = "") -> set[str]:
+    """Modules in ``sys.modules`` of a fresh interpreter after importing ``modules`` (and building the parser,
+    for ``command`` alone when given)."""
+    mode = f"parser:{command}" if build_parser else "-"
+    out = subprocess.run([sys.executable, "-c", _PROBE, mode, *modules],
                          cwd=repo_root, capture_output=True, text=True, check=True, timeout=120)
     return set(json.loads(out.stdout))
 
@@ -56,6 +58,24 @@ def test_parser_of_every_command_imports_no_heavy_package(repo_root: Path) -> No
     """``shm --help``, ``shm --version`` and every ``shm CMD --help`` build the parser and nothing else."""
     loaded = loaded_modules(repo_root, "shm.cli.main", build_parser=True)
     assert not heavy(loaded, PARSER_ONLY_FORBIDDEN)
+
+
+def test_a_named_command_imports_no_other_command(repo_root: Path) -> None:
+    """``shm simulate ...`` builds the ``simulate`` parser alone: no module of ``pipelines`` is imported."""
+    loaded = loaded_modules(repo_root, "shm.cli.main", build_parser=True, command="simulate")
+    assert "simulator.commands.simulate" in loaded
+    assert not [m for m in loaded if m.split(".")[0] == "pipelines"]
+
+
+@pytest.mark.parametrize(("argv", "command"), [
+    (["simulate", "x.toml"], "simulate"), (["-v", "simulate"], "simulate"),
+    (["-vv", "--verbose", "info", "-h"], "info"),
+    (["-h", "simulate"], None), (["--version"], None), ([], None), (["-v"], None), (["--bogus", "info"], None),
+])
+def test_command_named_on_the_command_line(argv: list[str], command: str | None) -> None:
+    from shm.cli.main import _command
+
+    assert _command(argv) == command
 
 
 def test_simulate_imports_neither_pandas_nor_scipy_signal(repo_root: Path) -> None:
