@@ -29,6 +29,12 @@ leaves the constrained DOFs an undamped parasitic mode that a moving constraint 
 ``march_modal`` the first modes (``u = Φ η``, ``Φᵀ M Φ = I``), where ``K̂`` is diagonal: the second
 formulation, used to cross-check the first.
 
+Their inputs are the named structures of :mod:`simulator.interaction.operands`, built and checked there and in
+:mod:`simulator.interaction.solve`: :func:`march_fe` and :func:`march_modal` hand every field to the compiled
+kernel *by keyword* (numba folds keywords onto the compiled signature), so no call site depends on the order of
+the compiled kernels' forty parameters. The compiled kernels keep flat array parameters: passing the named tuples
+into nopython code changes LLVM's vectorisation of the fastmath reductions, and so the results in the last bits.
+
 Glossary: ``c0 … c5`` Newmark coefficients (see :mod:`simulator.integrators`), ``p`` half-bandwidth,
 ``h`` track elevation under each contact (m), ``P`` moving-force loads (N).
 
@@ -45,10 +51,63 @@ References
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
-__all__ = ["march_fe", "march_modal"]
+if TYPE_CHECKING:  # the operands module imports this one (its checks run the Cholesky sweeps)
+    from simulator.interaction.operands import (
+        FEOperators,
+        FEPoints,
+        KernelState,
+        ModalOperators,
+        ModalPoints,
+        Scheme,
+        StepRows,
+        VehicleOperators,
+    )
+
+__all__ = ["KernelOutput", "march_fe", "march_modal"]
+
+KernelOutput = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                     NDArray[np.float64]]
+"""``(bridge_out (nt, ns), q_hist (nt, m), qdd_hist (nt, m), lam_hist (nt, nc), energy (nt,))``."""
+
+
+def march_fe(ops: FEOperators, veh: VehicleOperators, rows: StepRows, points: FEPoints, state: KernelState,
+             scheme: Scheme) -> KernelOutput:
+    """March the full finite-element bridge over ``rows``; ``state`` is advanced in place.
+
+    Returns the bridge outputs at ``points``, the vehicle displacements and accelerations, the contact forces and
+    the energy (zeros unless ``scheme.energy``) at every step (:data:`KernelOutput`).
+    """
+    return _march_fe(  # type: ignore[no-any-return]
+        Mb=ops.M_band, Kb=ops.K_band, rows_f=ops.rows_fwd, pairs_f=ops.pairs_fwd, rows_b=ops.rows_bwd,
+        pairs_b=ops.pairs_bwd, G=ops.G, glo=ops.g_lo, ghi=ops.g_hi, a_r=ops.rayleigh_a, b_r=ops.rayleigh_b,
+        Mv=veh.M, Cv=veh.C, Kv=veh.K, Hv=veh.H, gv=veh.g, cdof=veh.contact_dofs,
+        cidx=rows.cidx, cval=rows.cval, cval1=rows.cval1, cval2=rows.cval2, h=rows.h, hd=rows.hd, hdd=rows.hdd,
+        xd=rows.xd, xdd=rows.xdd, fidx=rows.fidx, fval=rows.fval, P=veh.force_loads_n,
+        sidx=points.idx, sval=points.val, skind=points.kind,
+        u=state.u, v=state.v, a=state.a, q=state.q, qd=state.qd, qdd=state.qdd, lam=state.lam,
+        dt=scheme.dt_s, beta=scheme.beta, gamma=scheme.gamma, alpha=scheme.alpha, want_energy=scheme.energy)
+
+
+def march_modal(ops: ModalOperators, veh: VehicleOperators, rows: StepRows, points: ModalPoints, state: KernelState,
+                scheme: Scheme) -> KernelOutput:
+    """March the modal bridge over ``rows`` (``state.u``, ``v``, ``a``: modal coordinates, advanced in place).
+
+    Returns the same outputs as :func:`march_fe`.
+    """
+    return _march_modal(  # type: ignore[no-any-return]
+        Phi=ops.Phi, om2=ops.om2, cm=ops.cm,
+        Mv=veh.M, Cv=veh.C, Kv=veh.K, Hv=veh.H, gv=veh.g, cdof=veh.contact_dofs,
+        cidx=rows.cidx, cval=rows.cval, cval1=rows.cval1, cval2=rows.cval2, h=rows.h, hd=rows.hd, hdd=rows.hdd,
+        xd=rows.xd, xdd=rows.xdd, fidx=rows.fidx, fval=rows.fval, P=veh.force_loads_n,
+        srow=points.row, skind=points.kind,
+        eta=state.u, etad=state.v, etadd=state.a, q=state.q, qd=state.qd, qdd=state.qdd, lam=state.lam,
+        dt=scheme.dt_s, beta=scheme.beta, gamma=scheme.gamma, alpha=scheme.alpha, want_energy=scheme.energy)
 
 
 @njit(cache=True, fastmath=True)
@@ -237,7 +296,7 @@ def _vehicle_energy(Mv, Kv, gv, q, qd):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def march_fe(Mb, Kb, rows_f, pairs_f, rows_b, pairs_b, G, glo, ghi, a_r, b_r,  # type: ignore[no-untyped-def]
+def _march_fe(Mb, Kb, rows_f, pairs_f, rows_b, pairs_b, G, glo, ghi, a_r, b_r,  # type: ignore[no-untyped-def]
              Mv, Cv, Kv, Hv, gv, cdof, cidx, cval, cval1, cval2, h, hd, hdd,
              xd, xdd, fidx, fval, P, sidx, sval, skind, u, v, a, q, qd, qdd, lam, dt, beta, gamma, alpha,
              want_energy):
@@ -369,13 +428,13 @@ def march_fe(Mb, Kb, rows_f, pairs_f, rows_b, pairs_b, G, glo, ghi, a_r, b_r,  #
 
 
 @njit(cache=True, fastmath=True)
-def march_modal(Phi, om2, cm, Mv, Cv, Kv, Hv, gv, cdof, cidx, cval, cval1, cval2, h, hd, hdd,  # type: ignore[no-untyped-def]
+def _march_modal(Phi, om2, cm, Mv, Cv, Kv, Hv, gv, cdof, cidx, cval, cval1, cval2, h, hd, hdd,  # type: ignore[no-untyped-def]
                 xd, xdd, fidx, fval, P, srow, skind, eta, etad, etadd, q, qd, qdd, lam, dt, beta, gamma, alpha,
                 want_energy):
     """Modal bridge ``u = Φ η`` with modal stiffness ``om2 = ω²`` and damping ``cm = 2ζω``.
 
     Contact rows ``r = Σ_k cval[k] Φ[cidx[k], :]`` are built inside the loop from the finite-element
-    interpolation. Returns the same tuple as :func:`march_fe`.
+    interpolation. Returns the same tuple as :func:`_march_fe`.
     """
     nt = cidx.shape[0]
     nm = eta.shape[0]

@@ -26,10 +26,25 @@ from numpy.typing import NDArray
 
 from simulator.bridge import Bridge
 from simulator.fem.assembly import BANDWIDTH, to_band
-from simulator.fem.banded import PairSweeps, pair_sweeps
+from simulator.fem.banded import pair_sweeps
 from simulator.fem.modal import modes as compute_modes
 from simulator.integrators import Integrator, newmark
 from simulator.interaction.kernel import march_fe, march_modal
+from simulator.interaction.operands import (
+    BridgeOperators,
+    FEOperators,
+    FEPoints,
+    KernelState,
+    ModalOperators,
+    ModalPoints,
+    Points,
+    Scheme,
+    StepRows,
+    VehicleOperators,
+    check_block,
+    check_bridge,
+    check_fixed,
+)
 from simulator.interaction.vehicle_set import VehicleSet
 
 __all__ = ["BridgePoint", "Formulation", "MarchState", "Marcher", "Response", "SolverInput", "initial_state", "march",
@@ -102,10 +117,9 @@ class Response:
 
 
 @lru_cache(maxsize=16)
-def _fe_operators(bridge: Bridge, dt_s: float, integ: Integrator
-                  ) -> tuple[NDArray, NDArray, PairSweeps, NDArray, NDArray, NDArray]:
-    """Diagonal-major band-stored M and K, the banded Cholesky factor of K̂ (inverse diagonal), K̂⁻¹ = G and the
-    column range ``[lo, hi)`` of each row's non-zero entries (cached)."""
+def _fe_operators(bridge: Bridge, dt_s: float, integ: Integrator) -> FEOperators:
+    """Diagonal-major band-stored M and K, the pair sweeps of the banded Cholesky factor of K̂ (inverse diagonal),
+    K̂⁻¹ = G and the column range ``[lo, hi)`` of each row's non-zero entries (cached)."""
     m = bridge.model
     c0, c1 = integ.c0(dt_s), integ.c1(dt_s)
     a, b = bridge.rayleigh_a, bridge.rayleigh_b
@@ -125,8 +139,17 @@ def _fe_operators(bridge: Bridge, dt_s: float, integ: Integrator
     nz = G != 0.0  # exact zeros between spans in series (block-diagonal K̂): the kernel skips them
     lo = np.argmax(nz, axis=1).astype(np.int64)
     hi = (n - np.argmax(nz[:, ::-1], axis=1)).astype(np.int64)
-    return (np.ascontiguousarray(to_band(m.M, p).T), np.ascontiguousarray(to_band(m.K, p).T),
-            pair_sweeps(Lc), np.ascontiguousarray(G), lo, hi)
+    sw = pair_sweeps(Lc)
+    ops = FEOperators(M_band=np.ascontiguousarray(to_band(m.M, p).T), K_band=np.ascontiguousarray(to_band(m.K, p).T),
+                      rows_fwd=sw.rows_fwd, pairs_fwd=sw.pairs_fwd, rows_bwd=sw.rows_bwd, pairs_bwd=sw.pairs_bwd,
+                      G=np.ascontiguousarray(G), g_lo=lo, g_hi=hi, rayleigh_a=float(a), rayleigh_b=float(b))
+    check_bridge(ops, _scheme(integ, dt_s, energy=False))
+    return ops
+
+
+def _scheme(integ: Integrator, dt_s: float, *, energy: bool) -> Scheme:
+    return Scheme(dt_s=float(dt_s), beta=float(integ.beta), gamma=float(integ.gamma), alpha=float(integ.alpha),
+                  energy=bool(energy))
 
 
 @lru_cache(maxsize=16)
@@ -223,6 +246,8 @@ class Marcher:
     ``bridge_ops`` holds, for ``"fe"``, the band-stored ``M`` and ``K``, the Cholesky sweeps of ``K̂``, ``G = K̂⁻¹``
     and its non-zero column ranges; for ``"modal"``, ``Φ``, ``ω²`` and the modal damping. ``point_rows`` holds
     the output rows of ``points`` (FE interpolation rows, or their projection on the modes) and their kinds.
+    ``scheme`` holds the time step, the integrator's parameters and the energy flag. All are the kernels' named
+    inputs (:mod:`simulator.interaction.operands`), checked once here.
     """
 
     bridge: Bridge
@@ -232,9 +257,10 @@ class Marcher:
     dt_s: float
     energy: bool
     abutment_transition_m: float
-    vehicle_ops: tuple[NDArray, ...]
-    bridge_ops: tuple[object, ...]
-    point_rows: tuple[NDArray, ...]
+    vehicle_ops: VehicleOperators
+    bridge_ops: BridgeOperators
+    point_rows: Points
+    scheme: Scheme
 
 
 @dataclass(frozen=True)
@@ -262,7 +288,7 @@ class MarchState:
     qd: NDArray[np.float64]
     qdd: NDArray[np.float64]
     lam: NDArray[np.float64]
-    last_rows: tuple[NDArray, ...] | None = None
+    last_rows: StepRows | None = None
 
 
 def prepare(
@@ -286,8 +312,10 @@ def prepare(
     c0, c1 = integ.c0(dt_s), integ.c1(dt_s)
     Kv_hat = c0 * vehicles.M + (1 + integ.alpha) * (c1 * vehicles.C + vehicles.K)
     Hv = np.ascontiguousarray(np.linalg.inv(Kv_hat)) if vehicles.n_dof else np.zeros((0, 0))
-    vops = (np.ascontiguousarray(vehicles.M), np.ascontiguousarray(vehicles.C), np.ascontiguousarray(vehicles.K),
-            Hv, np.ascontiguousarray(vehicles.gravity_n))
+    vops = VehicleOperators(M=np.ascontiguousarray(vehicles.M), C=np.ascontiguousarray(vehicles.C),
+                            K=np.ascontiguousarray(vehicles.K), H=Hv, g=np.ascontiguousarray(vehicles.gravity_n),
+                            contact_dofs=np.ascontiguousarray(vehicles.contact_dofs),
+                            force_loads_n=np.ascontiguousarray(vehicles.force_loads_n))
     pidx = np.zeros((len(points), 4), dtype=np.int64)
     pval = np.zeros((len(points), 4))
     pkind = np.zeros(len(points), dtype=np.int64)
@@ -295,29 +323,34 @@ def prepare(
         kind, deriv = _KIND[q]
         ii, vv = bridge.model.rows(np.array([x]), deriv)
         pidx[i], pval[i], pkind[i] = ii[0], vv[0], kind
-    bops: tuple[object, ...]
+    bops: BridgeOperators
+    rows: Points
     if formulation == "fe":
         bops = _fe_operators(bridge, float(dt_s), integ)
-        rows: tuple[NDArray, ...] = (pidx, pval, pkind)
+        rows = FEPoints(idx=pidx, val=pval, kind=pkind)
     elif formulation == "modal":
         k = n_modes or bridge.config.modes or bridge.modes.omega_rad_s.size
         Phi, om = _modal_basis(bridge, k)
         om2 = om**2
-        bops = (Phi, np.ascontiguousarray(om2), np.ascontiguousarray(bridge.rayleigh_a + bridge.rayleigh_b * om2))
+        bops = ModalOperators(Phi=Phi, om2=np.ascontiguousarray(om2),
+                              cm=np.ascontiguousarray(bridge.rayleigh_a + bridge.rayleigh_b * om2))
         srow = np.zeros((len(points), k))
         for i in range(len(points)):
             srow[i] = pval[i] @ Phi[pidx[i]]
-        rows = (srow, pkind)
+        rows = ModalPoints(row=srow, kind=pkind)
     else:
         raise ValueError(f"formulation={formulation!r} must be 'fe' or 'modal'")
+    scheme = _scheme(integ, dt_s, energy=energy)
+    if isinstance(bops, ModalOperators):
+        check_bridge(bops, scheme)  # FEOperators: checked once in the cached _fe_operators
+    check_fixed(bops, vops, rows, scheme)
     return Marcher(bridge=bridge, vehicles=vehicles, formulation=formulation, integrator=integ, dt_s=float(dt_s),
                    energy=energy, abutment_transition_m=abutment_transition_m, vehicle_ops=vops, bridge_ops=bops,
-                   point_rows=rows)
+                   point_rows=rows, scheme=scheme)
 
 
-def _kernel_rows(mr: Marcher, inp: SolverInput) -> tuple[NDArray, ...]:
-    """The kernel's per-step arrays for the steps of ``inp``:
-    ``(cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval)``, one row per step."""
+def _step_rows(mr: Marcher, inp: SolverInput) -> StepRows:
+    """The kernels' per-step inputs for the steps of ``inp``, one row per step (the only place they are made)."""
     if inp.speed_mps is None:
         raise ValueError("marching in blocks needs SolverInput.speed_mps (solve() differentiates x_lead_m)")
     vs = mr.vehicles
@@ -337,7 +370,8 @@ def _kernel_rows(mr: Marcher, inp: SolverInput) -> tuple[NDArray, ...]:
     hdd = np.ascontiguousarray(xd[:, None] ** 2 * zc[:, ca] + xdd[:, None] * zs[:, ca])
     fidx, (fval,) = _rows(mr.bridge, fx, (0,), mr.abutment_transition_m)
     h = np.ascontiguousarray(z[:, ca]) if ca.size else np.zeros((nt, 0))
-    return cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval
+    return StepRows(cidx=cidx, cval=cval, cval1=cval1, cval2=cval2, h=h, hd=hd, hdd=hdd, xd=xd, xdd=xdd, fidx=fidx,
+                    fval=fval)
 
 
 def _first(inp: SolverInput) -> SolverInput:
@@ -355,42 +389,42 @@ def _first(inp: SolverInput) -> SolverInput:
 def initial_state(mr: Marcher, inp: SolverInput, *, initial_u: NDArray[np.float64] | None = None) -> MarchState:
     """The state at the first step of ``inp``: static equilibrium of the vehicles on the deflected bridge and the
     track, or ``initial_u`` released from rest (bridge-only runs, see :func:`solve`)."""
-    return _initial(mr, _kernel_rows(mr, _first(inp)), initial_u)
+    return _initial(mr, _step_rows(mr, _first(inp)), initial_u)
 
 
-def _initial(mr: Marcher, rows: tuple[NDArray, ...], initial_u: NDArray[np.float64] | None) -> MarchState:
+def _initial(mr: Marcher, rows: StepRows, initial_u: NDArray[np.float64] | None) -> MarchState:
     """:func:`initial_state` from the kernel rows of the first step (row 0 of ``rows``)."""
     vs = mr.vehicles
-    cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval = rows
+    cidx, cval = rows.cidx, rows.cval
     n = mr.bridge.model.n_dof
     nc = vs.contact_dofs.size
     if initial_u is not None and nc:
         raise ValueError("initial_u is for bridge-only runs (no contacts)")
     cN = _sparse_rows(cidx[0], cval[0], n)
-    fN = _sparse_rows(fidx[0], fval[0], n)
+    fN = _sparse_rows(rows.fidx[0], rows.fval[0], n)
     if mr.formulation == "fe":
         if initial_u is not None:
             u0, q0, lam0 = np.array(initial_u, dtype=float), np.zeros(vs.n_dof), np.zeros(0)
             a0 = spla.spsolve(mr.bridge.model.M.tocsc(), -(mr.bridge.model.K @ u0))
         else:
-            u0, q0, lam0 = _static_fe(mr.bridge, vs, cN, fN, h[0])
+            u0, q0, lam0 = _static_fe(mr.bridge, vs, cN, fN, rows.h[0])
             a0 = np.zeros(n)
         b0 = (u0, np.zeros(n), np.asarray(a0, dtype=float))
         u_phys = u0
     else:
-        Phi, om2, _ = mr.bridge_ops
-        assert isinstance(Phi, np.ndarray) and isinstance(om2, np.ndarray)
+        assert isinstance(mr.bridge_ops, ModalOperators)
+        Phi, om2 = mr.bridge_ops.Phi, mr.bridge_ops.om2
         k = om2.size
         if initial_u is not None:
             eta0 = Phi.T @ (mr.bridge.model.M @ np.asarray(initial_u, dtype=float))
             q0, lam0 = np.zeros(vs.n_dof), np.zeros(0)
             a0 = -om2 * eta0
         else:
-            eta0, q0, lam0 = _static_modal(om2, vs, cN @ Phi, fN @ Phi, h[0])
+            eta0, q0, lam0 = _static_modal(om2, vs, cN @ Phi, fN @ Phi, rows.h[0])
             a0 = np.zeros(k)
         b0 = (eta0, np.zeros(k), a0)
         u_phys = Phi @ eta0
-    qd0, qdd0 = _contact_rates(vs, u_phys, cidx, cval1, cval2, xd, xdd, hd, hdd)
+    qd0, qdd0 = _contact_rates(vs, u_phys, cidx, rows.cval1, rows.cval2, rows.xd, rows.xdd, rows.hd, rows.hdd)
     return MarchState(steps_out=0, bridge=b0, q=q0, qd=qd0, qdd=qdd0, lam=lam0)
 
 
@@ -413,29 +447,25 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     if float(inp.dt_s) != mr.dt_s:
         raise ValueError(f"inp.dt_s={inp.dt_s} differs from the prepared dt_s={mr.dt_s}")
     vs = mr.vehicles
-    rows = _kernel_rows(mr, inp)
-    nb = rows[0].shape[0]
+    rows = _step_rows(mr, inp)
+    nb = rows.xd.shape[0]
     if state is None:
         state = _initial(mr, rows, None)
     if state.last_rows is None:
         t_first, krows = 0, rows
     else:
         t_first = 1
-        krows = tuple(np.ascontiguousarray(np.concatenate([a, b])) for a, b in zip(state.last_rows, rows, strict=True))
-    cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval = krows
+        # field by field of two StepRows: the previous block's last row before this block's rows
+        krows = StepRows._make(np.ascontiguousarray(np.concatenate([a, b]))
+                               for a, b in zip(state.last_rows, rows, strict=True))
     b0, b1, b2 = (x.copy() for x in state.bridge)
-    q, qd, qdd, lam = state.q.copy(), state.qd.copy(), state.qdd.copy(), state.lam.copy()
-    integ = mr.integrator
-    args_v = (*mr.vehicle_ops, vs.contact_dofs, cidx, cval, cval1, cval2, h, hd, hdd, xd, xdd, fidx, fval,
-              np.ascontiguousarray(vs.force_loads_n))
-    tail = (b0, b1, b2, q, qd, qdd, lam, mr.dt_s, integ.beta, integ.gamma, integ.alpha, mr.energy)
-    if mr.formulation == "fe":
-        Mb, Kb, sw, G, glo, ghi = mr.bridge_ops
-        assert isinstance(sw, PairSweeps)
-        out = march_fe(Mb, Kb, sw.rows_fwd, sw.pairs_fwd, sw.rows_bwd, sw.pairs_bwd, G, glo,  # type: ignore[call-arg]
-                       ghi, mr.bridge.rayleigh_a, mr.bridge.rayleigh_b, *args_v, *mr.point_rows, *tail)
+    ks = KernelState(u=b0, v=b1, a=b2, q=state.q.copy(), qd=state.qd.copy(), qdd=state.qdd.copy(),
+                     lam=state.lam.copy())
+    check_block(mr.bridge_ops, mr.vehicle_ops, krows, ks)
+    if isinstance(mr.bridge_ops, FEOperators):
+        out = march_fe(mr.bridge_ops, mr.vehicle_ops, krows, mr.point_rows, ks, mr.scheme)
     else:
-        out = march_modal(*mr.bridge_ops, *args_v, *mr.point_rows, *tail)  # type: ignore[call-arg]
+        out = march_modal(mr.bridge_ops, mr.vehicle_ops, krows, mr.point_rows, ks, mr.scheme)
     # the kernel outputs every row, the prepended one too (a copy of the previous block's last output; the kernel
     # steps nothing at its row 0): dropped, so the compiled kernel is the one-shot's and the blocks match it bit
     # for bit
@@ -451,9 +481,9 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     x_lead = np.asarray(inp.x_lead_m, dtype=float)
     axle_x = x_lead[:, None] - vs.axle_offsets_m[None, :]
     resp = Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en)
-    last = tuple(np.ascontiguousarray(a[-1:]) for a in rows) if nb else state.last_rows
-    return resp, MarchState(steps_out=state.steps_out + no, bridge=(b0, b1, b2), q=q, qd=qd, qdd=qdd, lam=lam,
-                            last_rows=last)
+    last = StepRows._make(np.ascontiguousarray(a[-1:]) for a in rows) if nb else state.last_rows
+    return resp, MarchState(steps_out=state.steps_out + no, bridge=(ks.u, ks.v, ks.a), q=ks.q, qd=ks.qd, qdd=ks.qdd,
+                            lam=ks.lam, last_rows=last)
 
 
 def solve(
