@@ -9,7 +9,6 @@ tables read back by pandas have the documented columns.
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
@@ -17,7 +16,7 @@ import pytest
 
 from pipelines.baseline import load_baseline
 from pipelines.config import load_pipeline_config
-from pipelines.demo import DemoRecordings, default_pipeline_path, make_recordings
+from pipelines.demo import DemoRecordings, default_pipeline_path
 from pipelines.runners.batch import run_batch
 from shm.alarms import load_alarm_config
 
@@ -28,16 +27,15 @@ REQUIRED = ["file", "pass_id", "bridge_id", "train_id", "speed_mps", "method", "
 
 
 @pytest.fixture(scope="module")
-def recs(tmp_path_factory: pytest.TempPathFactory) -> DemoRecordings:
-    return make_recordings(tmp_path_factory.mktemp("rec"), baseline_passes=8, healthy_passes=3, damaged_passes=3)
+def recs(demo_day: tuple[DemoRecordings, Path, subprocess.CompletedProcess[str]]) -> DemoRecordings:
+    """8 healthy baseline passes; a day of 2 healthy then 5 damaged passes (shared with test_monitor_live)."""
+    return demo_day[0]
 
 
 @pytest.fixture(scope="module")
-def baseline_file(recs: DemoRecordings, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("bl") / "baseline.npz"
-    res = subprocess.run([str(Path(sys.executable).parent / "shm"), "baseline",
-                          str(recs.baseline), "--config", str(default_pipeline_path()), "--out", str(out)],
-                         capture_output=True, text=True, timeout=120)
+def baseline_file(demo_day: tuple[DemoRecordings, Path, subprocess.CompletedProcess[str]]) -> Path:
+    """The baseline ``shm baseline --config <default pipeline>`` learned from ``recs.baseline``."""
+    _, out, res = demo_day
     assert res.returncode == 0, res.stderr
     assert "threshold" in res.stdout
     return out

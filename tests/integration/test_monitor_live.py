@@ -9,6 +9,7 @@ repeated); the Prometheus endpoint is scraped over HTTP and parsed by prometheus
 from __future__ import annotations
 
 import signal
+import subprocess
 import time
 import urllib.request
 from pathlib import Path
@@ -16,10 +17,9 @@ from pathlib import Path
 import pytest
 from prometheus_client.parser import text_string_to_metric_families
 
-from pipelines.baseline import fit_baseline, save_baseline
 from pipelines.config import load_pipeline_config
-from pipelines.demo import DemoRecordings, default_pipeline_path, make_recordings
-from pipelines.runners.batch import features_of_file, run_batch
+from pipelines.demo import DemoRecordings, default_pipeline_path
+from pipelines.runners.batch import run_batch
 from pipelines.transport.config import ZenohConfig
 from pipelines.transport.publisher import Publisher
 from pipelines.transport.session import open_session
@@ -37,14 +37,12 @@ pytestmark = pytest.mark.integration
 
 
 @pytest.fixture(scope="module")
-def setup(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path]:
-    d = tmp_path_factory.mktemp("live")
-    recs = make_recordings(d, baseline_passes=8, healthy_passes=2, damaged_passes=5)
-    cfg = load_pipeline_config(default_pipeline_path())
-    feats, _, _ = features_of_file(str(recs.baseline), cfg)
-    bl, _ = fit_baseline(cfg.methods, feats, false_alarm_rate=0.01, min_passes=5)
-    save_baseline(d / "baseline.npz", bl)
-    return recs, d / "baseline.npz"
+def setup(demo_day: tuple[DemoRecordings, Path, subprocess.CompletedProcess[str]]) -> tuple[DemoRecordings, Path]:
+    """8 healthy baseline passes, a day of 2 healthy then 5 damaged ones, and their baseline (shared with
+    test_analyze_batch; read-only here)."""
+    recs, baseline, res = demo_day
+    assert res.returncode == 0, res.stderr
+    return recs, baseline
 
 
 def batch_outputs(recs: DemoRecordings, baseline: Path) -> tuple[list[Result], list[Alarm]]:

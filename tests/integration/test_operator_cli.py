@@ -6,9 +6,9 @@ same file handed over twice; exit codes 0 / 1 / 2 as documented in README.md; me
 naming the user's file, flag, rule, site or port; for the plots, the baseline's own score function
 (the threshold line lies where a pass's score is 1.0) and its healthy indices (the band).
 
-The recordings, the baseline and one batch analysis of the day are shared by the module (small
-counts: 5 healthy passes, a day of 1 healthy and 2 damaged ones), and independent commands run
-concurrently.
+The recordings, the baseline (learned once by ``shm baseline``, whose output the site test checks) and one
+batch analysis of the day are shared by the module (small counts: 5 healthy passes, a day of 1 healthy and
+2 damaged ones), and independent commands run concurrently.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Any
 
 import pytest
 
-from pipelines.baseline import fit_baseline, load_baseline, save_baseline
+from pipelines.baseline import load_baseline
 from pipelines.config import load_pipeline_config
 from pipelines.demo import DemoRecordings, default_pipeline_path, make_recordings
 from pipelines.plots import (
@@ -34,7 +34,7 @@ from pipelines.plots import (
     if_curves_figure,
     index_trend_figure,
 )
-from pipelines.runners.batch import file_features, run_batch
+from pipelines.runners.batch import run_batch
 from pipelines.transport.testing import Proc, free_port, shm_command, tcp
 from shm.alarms import load_alarm_config
 from shm.io.mcap_write import McapWriter
@@ -46,14 +46,20 @@ ALARMS = Path(__file__).resolve().parents[2] / "configs" / "alarms" / "default.t
 
 
 @pytest.fixture(scope="module")
-def recs(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path]:
+def learned(tmp_path_factory: pytest.TempPathFactory) -> tuple[DemoRecordings, Path, subprocess.CompletedProcess[str]]:
+    """The recordings and the baseline ``shm baseline`` learns from them with the default pipeline (the
+    command's result is checked by the site test; the file serves every test of the module)."""
     d = tmp_path_factory.mktemp("op")
     r = make_recordings(d, site=SITE, baseline_passes=5, healthy_passes=1, damaged_passes=2)
-    cfg = load_pipeline_config(default_pipeline_path())
-    feats, tally = file_features(str(r.baseline), cfg)
-    bl, _ = fit_baseline(cfg.methods, feats, false_alarm_rate=0.01, min_passes=5, sensors=tally.sensors)
-    save_baseline(d / "baseline.npz", bl)
-    return r, d / "baseline.npz"
+    res = shm("baseline", str(r.baseline), "--out", str(d / "baseline.npz"), timeout=300)
+    return r, d / "baseline.npz", res
+
+
+@pytest.fixture(scope="module")
+def recs(learned: tuple[DemoRecordings, Path, subprocess.CompletedProcess[str]]) -> tuple[DemoRecordings, Path]:
+    r, baseline, res = learned
+    assert res.returncode == 0, res.stdout + res.stderr
+    return r, baseline
 
 
 @pytest.fixture(scope="module")
@@ -198,11 +204,10 @@ def test_plots_draw_each_index_against_its_baseline_threshold_and_healthy_band(
 
 
 # -- 5: the site comes from the data ------------------------------------------------------------------------
-def test_baseline_takes_the_site_from_the_data_or_names_both_sites(recs: tuple[DemoRecordings, Path],
-                                                                   tmp_path: Path) -> None:
-    r, _ = recs
-    res = shm("baseline", str(r.baseline), "--out", str(tmp_path / "b.npz"))
-    assert res.returncode == 0 and "5 pass(es)" in res.stdout, res.stdout + res.stderr
+def test_baseline_takes_the_site_from_the_data_or_names_both_sites(
+        learned: tuple[DemoRecordings, Path, subprocess.CompletedProcess[str]], tmp_path: Path) -> None:
+    r, baseline, res = learned  # the default pipeline (site = "") on the recordings of site SITE
+    assert res.returncode == 0 and "5 pass(es)" in res.stdout and baseline.is_file(), res.stdout + res.stderr
     cfg = tmp_path / "demo-site.toml"
     cfg.write_text(default_pipeline_path().read_text().replace('site = ""', 'site = "demo"', 1)
                    .replace('"../alarms/default.toml"', json.dumps(str(ALARMS))))
