@@ -12,10 +12,9 @@ bytewax stateful operators: https://bytewax.io/docs ; river's ``update``/``get``
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import Any, Generic, TypeVar
 
-__all__ = ["Stage", "run_stage"]
+__all__ = ["Stage"]
 
 S = TypeVar("S")
 
@@ -53,18 +52,3 @@ class Stage(Generic[S]):
     def restore(self, image: Any) -> S:
         """Inverse of :meth:`snapshot`."""
         return image  # type: ignore[no-any-return]
-
-
-def run_stage(stage: Stage[S], items: Iterable[Any], *, state: S | None = None,
-              flush: bool = True) -> tuple[S, list[Any]]:
-    """Run one stage over ``items`` (a convenience for tests and batch use)."""
-    st = stage.initial_state() if state is None else state
-    out: list[Any] = []
-    for it in items:
-        if stage.accepts(it):
-            st, o = stage.step(st, it)
-            out.extend(o)
-    if flush:
-        st, o = stage.flush(st)
-        out.extend(o)
-    return st, out

@@ -11,7 +11,7 @@ from datetime import UTC, datetime, timedelta
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["NS_PER_S", "iso8601_to_ns", "ns_to_iso8601", "ns_to_s", "s_to_ns", "sample_times_ns"]
+__all__ = ["NS_PER_S", "iso8601_to_ns", "ns_to_iso8601", "s_to_ns", "sample_times_ns"]
 
 NS_PER_S = 1_000_000_000
 
@@ -19,11 +19,6 @@ NS_PER_S = 1_000_000_000
 def s_to_ns(t_s: float) -> int:
     """Seconds to integer nanoseconds, rounded to the nearest nanosecond."""
     return int(round(t_s * NS_PER_S))
-
-
-def ns_to_s(t_ns: int) -> float:
-    """Integer nanoseconds to seconds."""
-    return t_ns / NS_PER_S
 
 
 def sample_times_ns(t0_ns: int, n: int, fs_hz: float) -> NDArray[np.int64]:

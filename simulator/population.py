@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["INDEX_FILE", "MAX_COUNT", "SPEC_COPY", "Draw", "PopulationError", "Written", "draw_population",
-           "draw_scenario", "f1_band_hz", "f1_simply_supported_hz", "file_name", "index_table", "sample_scenarios",
+           "draw_scenario", "f1_band_hz", "file_name", "index_table", "sample_scenarios",
            "write_population"]
 
 MAX_COUNT = 100_000
@@ -82,11 +82,6 @@ class Draw:
 
 def _sig(x: float) -> float:
     return float(f"{x:.{_SIG}g}")
-
-
-def f1_simply_supported_hz(span_m: float, ei_nm2: float, mass_per_m_kg: float) -> float:
-    """``f1 = (π / (2 L²)) sqrt(EI / m)`` of a simply supported Euler–Bernoulli span, Hz."""
-    return math.pi / (2.0 * span_m**2) * math.sqrt(ei_nm2 / mass_per_m_kg)
 
 
 def f1_band_hz(span_m: float, f1_range_hz: tuple[float, float], margin: float = 0.0) -> tuple[float, float]:

@@ -34,7 +34,7 @@ from simulator.scenario import (
     Scenario,
     VehicleConfig,
 )
-from simulator.vehicles.models import GRAVITY_MPS2, VehicleModel, build_vehicle
+from simulator.vehicles.models import VehicleModel, build_vehicle
 
 __all__ = ["PlacedVehicle", "TrainPreset", "load_train", "place_vehicles", "resolve_train_path"]
 
@@ -146,8 +146,3 @@ def place_vehicles(scenario: Scenario, *, mass_factor: float = 1.0, scenario_fil
         if i < len(seq) - 1:
             offset += model.axle_offsets_m[-1] + gaps[i]
     return placed, x0, (preset.coupler_stiffness_n_per_m, preset.coupler_damping_ns_per_m)
-
-
-def moving_force_weight_n(mass_kg: float) -> float:
-    """Weight of a moving force, N."""
-    return mass_kg * GRAVITY_MPS2

@@ -33,7 +33,6 @@ from shm.timebase import NS_PER_S, s_to_ns
 __all__ = [
     "PassWindows",
     "Window",
-    "axle_position_m",
     "from_axle_events",
     "from_odometry",
     "sensor_offset_m",
@@ -168,14 +167,6 @@ def from_axle_events(events: Sequence[AxleEvent], *, bridge: BridgeInfo, span: i
     return PassWindows(approach=a, traverse=tr, leaving=lv, x_start_m=x0, x_end_m=x1, speed_mps=float(speed),
                        offset_m=0.0, t_ref_ns=np.array([t_in, t_first_out], dtype=np.int64),
                        x_ref_m=np.array([x0, x1]))
-
-
-def axle_position_m(odometry: Odometry, t_ns: NDArray[np.int64] | int, *, bridge: BridgeInfo,
-                    offset_m: float = 0.0) -> NDArray[np.float64]:
-    """Position from the bridge start of the point ``offset_m`` behind the first axle at ``t_ns``, m."""
-    t = np.asarray(t_ns, dtype=np.float64)
-    pos = np.interp(t, odometry.t_ns.astype(np.float64), odometry.position_m)
-    return np.asarray(pos - bridge.chainage_m - offset_m, dtype=np.float64)
 
 
 def from_odometry(odometry: Odometry, *, bridge: BridgeInfo, offset_m: float = 0.0,

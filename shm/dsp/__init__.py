@@ -1,4 +1,4 @@
-"""Signal processing: filters and decimation, windows, Mexican-hat CWT, synchrosqueezing and ridges,
+"""Signal processing: filters and decimation, Mexican-hat CWT, synchrosqueezing and ridges,
 spectra and peak picking, fractional delay.
 
 Pure functions on arrays; streaming forms take and return an explicit state.

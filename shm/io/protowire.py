@@ -175,10 +175,6 @@ def _text(v: Any, name: str) -> str:
         raise DecodeError(f"{name}: invalid UTF-8") from exc
 
 
-def _signed(v: int) -> int:
-    return v - (1 << 64) if v >= 1 << 63 else v
-
-
 def _varint_at(mv: memoryview, i: int) -> tuple[int, int]:
     b = mv[i]
     if b < 0x80:

@@ -7,10 +7,9 @@ so the simulator never imports ``pipelines`` and ``shm`` never imports zenoh.
 
 from __future__ import annotations
 
-from importlib.metadata import entry_points
 from typing import Any, Protocol
 
-__all__ = ["Sink", "available_sinks", "load_sink"]
+__all__ = ["Sink", "load_sink"]
 
 GROUP = "shm.sinks"
 
@@ -22,11 +21,6 @@ class Sink(Protocol):
     def put(self, topic: str, data: bytes, *, log_time_ns: int, encoding: str) -> None: ...
 
     def close(self) -> None: ...
-
-
-def available_sinks() -> list[str]:
-    """Names of the installed sinks."""
-    return sorted(ep.name for ep in entry_points(group=GROUP))
 
 
 def load_sink(name: str, **options: Any) -> Sink:

@@ -19,7 +19,7 @@ never carry data). ``odometry`` is therefore not a valid train sensor name.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -47,7 +47,6 @@ __all__ = [
     "odometry_topic",
     "parse_topic",
     "result_topic",
-    "select_topics",
     "topic_safe",
     "train_info_topic",
     "train_sensor_topic",
@@ -205,10 +204,3 @@ def _match(pat: Sequence[str], parts: Sequence[str]) -> bool:
     if pat[0] == "**":
         return any(_match(pat[1:], parts[i:]) for i in range(len(parts) + 1))
     return bool(parts) and _glob_chunk(pat[0], parts[0]) and _match(pat[1:], parts[1:])
-
-
-def select_topics(topics: Iterable[str], patterns: Sequence[str] | None) -> set[str]:
-    """The topics matching any of ``patterns`` (all of them when ``patterns`` is ``None``)."""
-    if patterns is None:
-        return set(topics)
-    return {t for t in topics if any(key_matches(p, t) for p in patterns)}
