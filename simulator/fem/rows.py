@@ -201,5 +201,6 @@ def beam_rows(x_m: NDArray[np.float64], elem_x0_m: NDArray[np.float64], elem_len
     out = [np.empty((n, width)) if d in derivs else np.empty((0, width)) for d in (0, 1, 2)]
     want = np.array([d in derivs for d in (0, 1, 2)])
     _fill(x, np.ascontiguousarray(elem_x0_m, dtype=float), np.ascontiguousarray(elem_length_m, dtype=float),
-          np.ascontiguousarray(elem_dofs, dtype=np.int64), float(length_m), want, idx, *out, float(transition_m), *pz)
+          np.ascontiguousarray(elem_dofs, dtype=np.int64), float(length_m), want, idx, *out, float(transition_m),
+          *pz)  # type: ignore[call-arg]  # numba's Dispatcher stub types __call__ without the jitted signature
     return idx, tuple(out[d] for d in derivs)

@@ -462,10 +462,13 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     ks = KernelState(u=b0, v=b1, a=b2, q=state.q.copy(), qd=state.qd.copy(), qdd=state.qdd.copy(),
                      lam=state.lam.copy())
     check_block(mr.bridge_ops, mr.vehicle_ops, krows, ks)
-    if isinstance(mr.bridge_ops, FEOperators):
-        out = march_fe(mr.bridge_ops, mr.vehicle_ops, krows, mr.point_rows, ks, mr.scheme)
-    else:
-        out = march_modal(mr.bridge_ops, mr.vehicle_ops, krows, mr.point_rows, ks, mr.scheme)
+    ops, pts = mr.bridge_ops, mr.point_rows
+    if isinstance(ops, FEOperators) and isinstance(pts, FEPoints):
+        out = march_fe(ops, mr.vehicle_ops, krows, pts, ks, mr.scheme)
+    elif isinstance(ops, ModalOperators) and isinstance(pts, ModalPoints):
+        out = march_modal(ops, mr.vehicle_ops, krows, pts, ks, mr.scheme)
+    else:  # prepare() pairs them (check_fixed refuses a mix)
+        raise TypeError(f"{type(ops).__name__} with {type(pts).__name__}")
     # the kernel outputs every row, the prepended one too (a copy of the previous block's last output; the kernel
     # steps nothing at its row 0): dropped, so the compiled kernel is the one-shot's and the blocks match it bit
     # for bit

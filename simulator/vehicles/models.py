@@ -210,16 +210,16 @@ def build_vehicle(cfg: VehicleConfig, *, mass_factor: float = 1.0) -> VehicleMod
         b.mass("body_pitch", _need(cfg, "pitch_inertia_kgm2") * mf, translation=False)
         k1, c1 = _need(cfg, "primary_stiffness_n_per_m"), cfg.primary_damping_ns_per_m or 0.0
         k2, c2 = _need(cfg, "secondary_stiffness_n_per_m"), cfg.secondary_damping_ns_per_m or 0.0
-        axle = 0
+        n_axle = 0  # axles numbered along the coach (``axle`` names a DOF in the two-axle branch)
         for j, xb in enumerate((0.5 * bs, -0.5 * bs)):
             bogie = f"bogie{j + 1}"
             b.mass(bogie, _need(cfg, "bogie_mass_kg") * mf)
             b.mass(f"{bogie}_pitch", _need(cfg, "bogie_pitch_inertia_kgm2") * mf, translation=False)
             b.spring(b.point("body", xb, "body_pitch"), b.point(bogie), k2, c2)
             for xw in (0.5 * wb, -0.5 * wb):
-                axle += 1
-                b.mass(f"axle{axle}", _need(cfg, "wheelset_mass_kg") * mf)
-                b.spring(b.point(bogie, xw, f"{bogie}_pitch"), b.point(f"axle{axle}"), k1, c1)
+                n_axle += 1
+                b.mass(f"axle{n_axle}", _need(cfg, "wheelset_mass_kg") * mf)
+                b.spring(b.point(bogie, xw, f"{bogie}_pitch"), b.point(f"axle{n_axle}"), k1, c1)
         offsets = (0.0, wb, bs, bs + wb)
         return VehicleModel("railcar_10dof", tuple(names), b.M, b.C, b.K, b.gravity(), offsets, (6, 7, 8, 9),
                             (0.0,) * 4, front_xi_m=0.5 * (bs + wb), body_pitch=True)
