@@ -1,15 +1,20 @@
 """Whole-process wall time of the ``shm`` commands documented in docs/performance.md, section "Start-up".
 
-Usage: ``.venv/bin/python benchmarks/bench_startup.py [--repeat 7] [--only simulate ...] [--no-warm-up]``
+Usage: ``.venv/bin/python benchmarks/bench_startup.py [--repeat 7] [--only simulate ...] [--no-warm-up]
+[--trees DIR ...]``
 
 Each command runs as a fresh process (the console script ``shm`` next to this interpreter, else
-``python -m shm.cli.main``) from the repository root, ``--repeat`` times after one untimed warm-up run
-(the first ``shm simulate`` after a kernel change compiles the numba kernels into their on-disk cache;
-later runs load them). Printed per command: median, minimum and maximum wall time, and the median CPU
-time (user + system of the child), which a loaded machine inflates less than the wall time. The header
-names the machine, the date, the interpreter, the load average before and after, and whether the
-project's sources have bytecode caches (``__pycache__/*.pyc``; with ``PYTHONDONTWRITEBYTECODE`` set and no
-caches, every run compiles the project's sources again).
+``python -m shm.cli.main``), ``--repeat`` times after one untimed warm-up run (the first ``shm simulate``
+after a kernel change compiles the numba kernels into their on-disk cache; later runs load them). Printed
+per command: median, minimum and maximum wall time, and the median CPU time (user + system of the child),
+which a loaded machine inflates less than the wall time. The header names the machine, the date, the
+interpreter, the load average before and after, and whether the project's sources have bytecode caches
+(``__pycache__/*.pyc``; with ``PYTHONDONTWRITEBYTECODE`` set and no caches, every run compiles the project's
+sources again).
+
+``--trees`` compares source trees, e.g. a copy of an older commit (``git archive REV | tar -x -C DIR``)
+against this one (``.``): every command runs in each tree in turn, round by round (``PYTHONPATH`` = the
+tree, working directory = the tree), so that all trees see the same load.
 
 ``interpreter`` (``python -c pass``) is the floor no command can go below.
 """
@@ -38,7 +43,7 @@ def _shm() -> list[str]:
 
 
 def commands(tmp: Path) -> dict[str, list[str]]:
-    """Name -> argv of the commands measured (paths relative to the repository root)."""
+    """Name -> argv of the commands measured (paths relative to the tree the command runs in)."""
     shm = _shm()
     return {
         "interpreter": [sys.executable, "-c", "pass"],
@@ -56,14 +61,16 @@ def _cpu_s() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run_once(argv: list[str]) -> tuple[float, float]:
-    """Wall and CPU seconds of one run of ``argv``; ``RuntimeError`` when it fails."""
+def run_once(argv: list[str], tree: Path) -> tuple[float, float]:
+    """Wall and CPU seconds of one run of ``argv`` on the sources of ``tree``; ``RuntimeError`` when it fails."""
+    env = dict(os.environ, PYTHONPATH=str(tree))  # ahead of the editable install, which points at one tree
     c0 = _cpu_s()
     t0 = time.perf_counter()
-    proc = subprocess.run(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, check=False)
+    proc = subprocess.run(argv, cwd=tree, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                          check=False)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(argv)} exited {proc.returncode}: {proc.stderr.strip()[-500:]}")
+        raise RuntimeError(f"{' '.join(argv)} (in {tree}) exited {proc.returncode}: {proc.stderr.strip()[-500:]}")
     return wall, _cpu_s() - c0
 
 
@@ -77,11 +84,10 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
-def _bytecode() -> str:
-    sources = [p for d in ("shm", "simulator", "pipelines") for p in (ROOT / d).rglob("*.py")]
+def _bytecode(tree: Path) -> str:
+    sources = [p for d in ("shm", "simulator", "pipelines") for p in (tree / d).rglob("*.py")]
     cached = sum(Path(importlib.util.cache_from_source(str(p))).exists() for p in sources)
-    writes = "not written (PYTHONDONTWRITEBYTECODE)" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "written"
-    return f"{cached}/{len(sources)} project modules have .pyc, new ones {writes}"
+    return f"{cached}/{len(sources)} project modules have .pyc"
 
 
 def _load() -> str:
@@ -93,9 +99,14 @@ def main() -> int:
     p.add_argument("--repeat", type=int, default=7, help="timed runs per command (default 7)")
     p.add_argument("--only", nargs="+", metavar="NAME", help="measure only these commands")
     p.add_argument("--no-warm-up", action="store_true", help="time the first run too")
+    p.add_argument("--trees", nargs="+", type=Path, metavar="DIR", help="source trees to compare (default: this one)")
     args = p.parse_args()
     if args.repeat < 1:
         p.error(f"--repeat={args.repeat} must be >= 1")
+    trees = [t.resolve() for t in (args.trees or [ROOT])]
+    missing = [str(t) for t in trees if not (t / "shm" / "cli" / "main.py").is_file()]
+    if missing:
+        p.error(f"not a source tree of this project: {', '.join(missing)}")
     with tempfile.TemporaryDirectory() as tmp_dir:
         cmds = commands(Path(tmp_dir))
         unknown = sorted(set(args.only or ()) - set(cmds))
@@ -103,19 +114,26 @@ def main() -> int:
             p.error(f"unknown command(s) {', '.join(unknown)}; choose from {', '.join(cmds)}")
         names = [n for n in cmds if not args.only or n in args.only]
         now = dt.datetime.now().astimezone().isoformat(timespec="seconds")
+        writes = "not written (PYTHONDONTWRITEBYTECODE)" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "written"
         print(f"# bench_startup {now}; {platform.node()}, {_cpu_model()}, {os.cpu_count()} CPU(s), "
               f"Python {platform.python_version()}")
-        print(f"# bytecode: {_bytecode()}")
-        print(f"# load average before: {_load()}; {args.repeat} timed runs per command")
-        print(f"{'command':<12} {'median s':>9} {'min s':>7} {'max s':>7} {'cpu s':>7}  argv")
+        print(f"# bytecode: {'; '.join(f'{t}: {_bytecode(t)}' for t in trees)}; new ones {writes}")
+        print(f"# load average before: {_load()}; {args.repeat} timed runs per command and tree")
+        print(f"{'command':<12} {'median s':>9} {'min s':>7} {'max s':>7} {'cpu s':>7}  {'tree':<24} argv")
         for name in names:
             argv = cmds[name]
             if not args.no_warm_up:
-                run_once(argv)
-            walls, cpus = zip(*(run_once(argv) for _ in range(args.repeat)), strict=True)
+                for tree in trees:
+                    run_once(argv, tree)
+            runs: dict[Path, list[tuple[float, float]]] = {t: [] for t in trees}
+            for _ in range(args.repeat):
+                for tree in trees:
+                    runs[tree].append(run_once(argv, tree))
             shown = " ".join(os.path.relpath(a, ROOT) if a.startswith(str(ROOT)) else a for a in argv)
-            print(f"{name:<12} {statistics.median(walls):>9.3f} {min(walls):>7.3f} {max(walls):>7.3f} "
-                  f"{statistics.median(cpus):>7.3f}  {shown}", flush=True)
+            for tree in trees:
+                walls, cpus = zip(*runs[tree], strict=True)
+                print(f"{name:<12} {statistics.median(walls):>9.3f} {min(walls):>7.3f} {max(walls):>7.3f} "
+                      f"{statistics.median(cpus):>7.3f}  {str(tree):<24} {shown}", flush=True)
         print(f"# load average after: {_load()}")
     return 0
 
