@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
@@ -148,6 +149,16 @@ def test_baseline_learns_every_method_from_the_auto_selected_sensors(own: tuple[
     assert bl.methods["cwt_band"].sensors == ("lead_car_z", "trail_car_z")
 
 
+@pytest.fixture(scope="module")
+def day_batch(own: tuple[DemoRecordings, Path]) -> tuple[list[Any], list[Alarm]]:
+    """``run_batch`` of the day with the baseline and the default alarm rules: (file results, alarms)."""
+    recs, baseline = own
+    cfg = load_pipeline_config(default_pipeline_path())
+    frs, alarms, _ = run_batch([str(recs.day)], cfg, baseline=load_baseline(baseline),
+                               alarms=load_alarm_config(cfg.resolve(cfg.alarms)))
+    return frs, alarms
+
+
 def test_a_baseline_of_another_layout_is_not_applied(own: tuple[DemoRecordings, Path], repo_root: Path) -> None:
     cfg = load_pipeline_config(default_pipeline_path())
     frs, _, rows = run_batch([str(repo_root / "recordings" / "sample.mcap")], cfg, baseline=load_baseline(own[1]),
@@ -180,10 +191,8 @@ def test_analyze_raises_cadr_after_the_damage_and_nothing_before(own: tuple[Demo
     assert ((cadr.location_m >= 10.0) & (cadr.location_m <= 16.5)).all(), cadr.location_m
 
 
-def test_results_name_the_sensors_each_method_used(own: tuple[DemoRecordings, Path]) -> None:
-    recs, baseline = own
-    cfg = load_pipeline_config(default_pipeline_path())
-    frs, _, _ = run_batch([str(recs.day)], cfg, baseline=load_baseline(baseline), alarms=None)
+def test_results_name_the_sensors_each_method_used(day_batch: tuple[list[Any], list[Alarm]]) -> None:
+    frs, _ = day_batch
     used = {r.method: tuple(r.details["sensors"]) for r in frs[0].results}
     by_x = tuple(sorted(ROTATIONS, key=ROTATIONS.__getitem__))
     assert used == {"cwt": ("lead_car_z",), "cwt_band": ("lead_car_z", "trail_car_z"), "if": ("girder_acc_m",),
@@ -197,7 +206,8 @@ def _outputs(path: Path) -> tuple[list[Result], list[Alarm]]:
     return rec.results, rec.alarms
 
 
-def test_live_monitor_on_the_new_layout_equals_batch(own: tuple[DemoRecordings, Path], tmp_path: Path) -> None:
+def test_live_monitor_on_the_new_layout_equals_batch(own: tuple[DemoRecordings, Path],
+                                                     day_batch: tuple[list[Any], list[Alarm]], tmp_path: Path) -> None:
     recs, baseline = own
     port = free_port()
     live = tmp_path / "live.mcap"
@@ -213,8 +223,7 @@ def test_live_monitor_on_the_new_layout_equals_batch(own: tuple[DemoRecordings, 
     assert log.count("method tsm on bridge KW-30") == 1
     live_res, live_al = _outputs(live)
     cfg = load_pipeline_config(default_pipeline_path())
-    frs, ref_al, _ = run_batch([str(recs.day)], cfg, baseline=load_baseline(baseline),
-                               alarms=load_alarm_config(cfg.resolve(cfg.alarms)))
+    frs, ref_al = day_batch
     ref_res = frs[0].results
     assert len(ref_res) == len(cfg.methods) * recs.n_day_passes
     assert [repr(r) for r in live_res] == [repr(r) for r in ref_res]
