@@ -34,6 +34,7 @@ import datetime as dt
 import json
 import math
 import multiprocessing as mp
+import os
 import platform
 import subprocess
 import sys
@@ -74,6 +75,35 @@ def _windows(z: np.ndarray, n: int) -> np.ndarray:
     return np.array([z[i:i + n] for i in range(0, z.shape[0] - n + 1)])
 
 
+def _pass_cache(path: str, root: str | None) -> Any:
+    """``get(group, k, make)``: the simulated pass from ``root`` (keyed by the scenario file's content and
+    the temperature sensor this script adds), or ``make()`` stored there. ``root=None``: no cache."""
+    import hashlib
+    import pickle
+
+    if root is None:
+        return lambda group, k, make: make()
+    body = "".join(ln for ln in Path(path).read_text().splitlines(keepends=True) if not ln.startswith("#"))
+    key = hashlib.sha256(body.encode() + b"deck_temp:1Hz:0.1").hexdigest()[:16]  # not the comments (paths)
+    d = Path(root) / f"{Path(path).stem}_{key}"
+    d.mkdir(parents=True, exist_ok=True)
+
+    def get(group: str, k: int, make: Any) -> Any:
+        f = d / f"{group}_{k}.pkl"
+        if f.exists():
+            try:
+                return pickle.loads(f.read_bytes())
+            except Exception:  # noqa: BLE001 - a damaged cache entry is simulated again
+                pass
+        b = make()
+        tmp = f.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_bytes(pickle.dumps(b, protocol=pickle.HIGHEST_PROTOCOL))
+        tmp.replace(f)
+        return b
+
+    return get
+
+
 def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
     """Every figure of one scenario (see the module docstring)."""
     warnings.simplefilter("ignore", RuntimeWarning)
@@ -101,10 +131,11 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
     nb, nt, nd = args["baseline"], args["test"], args["damaged"]
     feats: dict[str, dict[str, list[Any]]] = {m: {"base": [], "test": [], "dmg": []} for m in cfgs}
     errors: dict[str, str] = {}
+    cache = _pass_cache(path, args.get("cache"))
     for group, scen, idx in (("base", healthy, range(nb)), ("test", healthy, range(nb, nb + nt)),
                              ("dmg", sc, range(10_000, 10_000 + nd))):
         for k in idx:
-            b = simulate_pass(scen, pass_index=k)
+            b = cache(group, k, lambda scen=scen, k=k: simulate_pass(scen, pass_index=k))
             for m, cfg in cfgs.items():
                 sel = select_sensors(cfg, b.bridge, b.train)
                 try:
@@ -166,6 +197,13 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
         row[f"{m}_loc_pct"] = float(np.median(np.abs(dl[hit] - centre)) / span_m * 100) if hit.any() else math.nan
         if m == "twin":
             row["twin_fit_s"] = t_fit
+            v_d = float(np.mean([f.speed_mps for f in feats[m]["dmg"] if f is not None]))
+            row["limit_loc"] = _location_limit(mb.reference, lim.d_prime, v_d, centre)
+            row[f"limit_loc_{args['fleet']}"] = _location_limit(mb.reference, lim.d_prime, v_d, centre,
+                                                               passes=args["fleet"])
+            if args.get("diagnostics"):
+                fd, fh = _true_change(sc, healthy, cfg, 10_000)
+                row.update(_template_fidelity(mb.reference, fd, fh, centre))
             n = args["fleet"]
             if mb.fleet is not None and hz.shape[0] >= n and dz.shape[0] >= n:
                 ph = np.array([mb.fleet.pooled(w)[0] for w in _windows(hz, n)]) / mb.fleet.threshold
@@ -180,6 +218,73 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
     row["limit_s"] = t_lim
     row["errors"] = "; ".join(f"{k}: {v}" for k, v in errors.items())
     return row
+
+
+def _true_change(sc: Any, healthy: Any, cfg: Any, k: int) -> tuple[Any, Any]:
+    """Twin features of pass ``k`` of the damaged and the healthy scenario, both noise-free (the same
+    speed, load and temperature draws): their difference is the damage signal the detector faces."""
+    from pipelines.selection import select_sensors
+    from pipelines.stages.methods import METHODS
+    from simulator.run import simulate_pass
+
+    def quiet(x: Any) -> Any:
+        return dataclasses.replace(x, sensors=tuple(dataclasses.replace(s, snr_db=None, noise_std=None)
+                                                    for s in x.sensors))
+
+    out = []
+    for scen in (sc, healthy):
+        b = simulate_pass(quiet(scen), pass_index=k)
+        out.append(METHODS[cfg.adapter].features(b, cfg, select_sensors(cfg, b.bridge, b.train)))
+    return out[0], out[1]
+
+
+def _template_fidelity(ref: Any, dmg: Any, base: Any, centre_m: float) -> dict[str, float]:
+    """How close the twin's templates are to the true damage signal of one noise-free pass pair:
+    ``d_true`` its nuisance-projected norm in the healthy metric (the ``d′`` the detector can use),
+    ``d_twin`` the twin's predicted ``d′`` for the zone at the damage centre, ``cos_zone`` / ``cos_best``
+    the cosine (healthy metric, nuisance projected) of the true change with that zone's template and with
+    the best of the bank."""
+    from shm.damage.subspace import _projected_templates
+
+    prec = np.asarray(ref.precision)
+    t, nuis = ref.bank.at(dmg.speed_mps)
+    w, amp = _projected_templates(t, nuis, prec)
+    true = np.asarray(dmg.profile.vector - base.profile.vector)[None, :]
+    wt, d_true = _projected_templates(true, nuis, prec)
+    cos = w @ prec @ wt[0]
+    zc = np.asarray(ref.zone_edges_m).mean(axis=1)
+    near = np.flatnonzero(np.abs(zc - centre_m) <= np.min(np.abs(zc - centre_m)) + 1e-9)
+    k = int(near[len(near) // 2])
+    return {"d_true": float(d_true[0]), "d_twin": float(amp[k]), "cos_zone": float(cos[k]),
+            "cos_best": float(np.max(cos))}
+
+
+def _location_limit(ref: Any, d_prime: float, speed_mps: float, centre_m: float, passes: int = 1,
+                    draws: int = 20000) -> float:
+    """AUC of the best detector that does not know the damage zone: the likelihood ratio of one damage in
+    an unknown zone of the reference's bank (uniform prior), on the zone statistics of the Gaussian model
+    (correlation of the bank's nuisance-projected templates in the healthy metric), the damaged zone
+    carrying the scenario's ``d′`` (× √passes) and the others the twin's relative amplitudes."""
+    from shm.damage.subspace import _projected_templates, combine_zones
+
+    if not math.isfinite(d_prime):
+        return math.nan
+    prec = np.asarray(ref.precision)
+    t, nuis = ref.bank.at(speed_mps)
+    w, amp = _projected_templates(t, nuis, prec)
+    c = w @ prec @ w.T
+    zc = np.asarray(ref.zone_edges_m).mean(axis=1)
+    near = np.flatnonzero(np.abs(zc - centre_m) <= np.min(np.abs(zc - centre_m)) + 1e-9)
+    k = int(near[len(near) // 2])
+    if not amp[k] > 0:
+        return math.nan
+    a = d_prime * math.sqrt(passes) * amp / amp[k]
+    wv, v = np.linalg.eigh(c)
+    root = v * np.sqrt(np.clip(wv, 0, None))
+    rng = np.random.default_rng(0)
+    h = rng.standard_normal((draws, c.shape[0])) @ root.T
+    d = rng.standard_normal((draws, c.shape[0])) @ root.T + a[k] * c[:, k]
+    return _auc(combine_zones(h, a, "mixture"), combine_zones(d, a, "mixture"))
 
 
 def _run(item: tuple[str, dict[str, Any]]) -> dict[str, Any]:
@@ -205,8 +310,12 @@ def summary(df: pd.DataFrame, fleet: int) -> pd.DataFrame:
         "scenarios (valid / all)": f"{len(ok)} / {len(df)}",
         "median per-pass limit (nuisance directions unknown)": f"{lim.median():.3f}",
         "median per-pass limit (known signal, no nuisance)": f"{ok['limit_known'].median():.3f}",
+        "median per-pass limit, damage zone unknown (nuisance directions unknown)": (
+            f"{ok['limit_loc'].median():.3f}" if "limit_loc" in ok else "n/a"),
         "median twin AUC per pass": f"{auc.median():.3f}",
         "median (twin AUC − limit)": f"{(auc - lim).median():+.3f}",
+        "median (twin AUC − limit with the zone unknown)": (
+            f"{(auc - ok['limit_loc']).median():+.3f}" if "limit_loc" in ok else "n/a"),
         "twin AUC ≥ 0.85 where limit ≥ 0.85": f"{int((strong['twin_auc'] >= 0.85).sum())} / {len(strong)}",
         "median cwt_band AUC per pass": f"{ok['cwt_band_auc'].median():.3f}" if "cwt_band_auc" in ok else "n/a",
         f"median fleet-{fleet} AUC": f"{ok[f'fleet{fleet}_auc'].median():.3f}" if f"fleet{fleet}_auc" in ok else "n/a",
@@ -242,9 +351,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", help="write the markdown tables here")
     ap.add_argument("--csv", help="write the per-scenario table here")
+    ap.add_argument("--diagnostics", action="store_true",
+                    help="add the true damage signal's d′ and its cosines with the twin's templates to the table")
+    ap.add_argument("--cache", help="keep the simulated passes in this folder and reuse them (development runs)")
     a = ap.parse_args(argv)
     args = {"baseline": a.baseline, "test": a.test, "damaged": a.damaged, "fleet": a.fleet,
-            "params": json.loads(a.params)}
+            "params": json.loads(a.params), "cache": a.cache, "diagnostics": a.diagnostics}
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "shm.cli.main", "scenarios", "sample", a.spec, "--count", str(a.count),
@@ -267,10 +379,10 @@ def main(argv: list[str] | None = None) -> int:
     df.attrs["test_passes"] = a.test
     wall = time.perf_counter() - start
     cols = [c for c in ("scenario", "spans", "cont", "model", "speed", "track", "zone_m", "limit", "limit_known",
-                        f"limit_{a.fleet}", "twin_auc", "twin_far",
+                        f"limit_{a.fleet}", "limit_loc", f"limit_loc_{a.fleet}", "twin_auc", "twin_far",
                         "twin_far_in_range", "twin_out_of_range", "twin_det", "twin_loc_pct", f"fleet{a.fleet}_auc",
                         f"fleet{a.fleet}_far", f"fleet{a.fleet}_det", f"fleet{a.fleet}_loc_pct", "cwt_band_auc",
-                        "cwt_band_far", "errors") if c in df]
+                        "cwt_band_far", "d_true", "d_twin", "cos_zone", "cos_best", "errors") if c in df]
     head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "
             f"{platform.python_version()}, {a.workers} workers, {wall:.0f} s wall: `benchmarks/drive_by_validation.py "
             f"--seed {a.seed} --count {a.count} --baseline {a.baseline} --test {a.test} --damaged {a.damaged} "

@@ -7,7 +7,9 @@ temperature (mean of the ``temperature`` sensors) as covariates. The reference r
 features on those covariates and models the residual covariance; the damage templates and nuisance
 directions come from a digital twin of the bridge and vehicles built from the stream's ``BridgeInfo``
 and ``TrainInfo`` (published values), found through the ``shm.twins`` entry-point group, so this module
-never imports the simulator. The index is the largest zone statistic; its zone locates the damage.
+never imports the simulator. The index is the likelihood ratio of a damage in one unknown zone (or the
+largest zone statistic, ``combine = "max"``), mapped through its null distribution to a
+standard-normal score; the most likely zone locates the damage.
 
 When the instrumented vehicles also carry axle accelerometers, the twin runs on the rail profile
 estimated from them (:mod:`shm.damage.track_estimate`): on rough track most of the change a local
@@ -66,6 +68,8 @@ class TwinParams:
     stiffness_factors: tuple[float, ...] = param((0.95, 1.0, 1.05), ge=0.5, le=2.0,
                                                  doc="templates with the twin's bending stiffness times each")
     twin: str = param("fe", doc="entry point of the shm.twins group that builds the templates")
+    combine: Literal["mixture", "max"] = param(
+        "mixture", doc="zone statistics to index: likelihood ratio of one unknown zone, or their maximum")
 
 
 def twin_params(cfg: MethodConfig | None) -> TwinParams:
@@ -237,10 +241,13 @@ def twin_reference(fs: list[Any], config: MethodConfig | None = None, prior: Any
 
 def twin_index(f: Any, ref: Any, config: MethodConfig | None = None) -> tuple[dict[str, float], float | None,
                                                                              dict[str, Any]]:
-    """``damage_index`` = the largest zone statistic; its zone centre is the location."""
+    """``damage_index`` = the zones' combined statistic as a standard-normal score of its null
+    distribution (:func:`shm.damage.subspace.zone_null_score`); the most likely zone's centre is the
+    location."""
     from shm.damage.subspace import subspace_statistic
 
-    r = subspace_statistic(f.profile, ref)
+    r = subspace_statistic(f.profile, ref, combine=_params_of(f, config).combine)
     return ({"damage_index": r.statistic}, r.location_m,
             {"zone_statistics": [float(v) for v in r.zone_statistics], "in_range": r.in_range,
+             "max_zone_statistic": r.max_zone_statistic, "leverage": r.leverage,
              "zone_edges_m": np.asarray(ref.zone_edges_m).tolist()})

@@ -16,10 +16,14 @@ twin's derivatives with respect to speed, load and bending stiffness) projected 
 
 where ``Σ`` is the healthy residual covariance with Ledoit–Wolf shrinkage [1]_. ``T_k`` is the
 generalised-likelihood-ratio statistic of a known signal shape with unknown positive amplitude in
-Gaussian noise, invariant to the nuisance subspace (matched subspace detector [2]_); the detection
-index is ``max_k T_k`` (one-sided: a stiffness loss adds to the template's direction) and the winning
-zone locates the damage. Pooling ``n`` passes (:func:`pooled_statistic`) sums each zone's statistic
-and divides by ``√n``: the pooled index of healthy passes has the per-pass distribution, while a
+Gaussian noise, invariant to the nuisance subspace (matched subspace detector [2]_). The zone
+statistics are combined (:func:`combine_zones`) into the log likelihood ratio of a damage in one
+unknown zone (``"mixture"``, default; or their maximum, ``"max"``; one-sided: a stiffness loss adds to
+the template's direction), which is reported as a standard-normal score of its own null distribution
+(:func:`zone_null_score`); the most likely zone locates the damage. Not knowing the zone costs
+detection power that no detector can recover: on a bank of ``K`` correlated zones the best per-pass
+AUC is well below the known-zone ``Φ(d′/√2)``. Pooling ``n`` passes (:func:`pooled_statistic`) sums
+each zone's statistic and divides by ``√n``: the pooled index of healthy passes has the per-pass distribution, while a
 persistent damage signal grows as ``√n``.
 
 Glossary: ``p`` features (sensors × positions), ``K`` zones, ``q`` covariate terms.
@@ -30,10 +34,13 @@ References
    J. Multivariate Anal. 88(2), 365-411 (2004).
 .. [2] L. L. Scharf, B. Friedlander, "Matched subspace detectors", IEEE Trans. Signal Process. 42(8),
    2146-2157 (1994).
+.. [3] S. M. Kay, *Fundamentals of Statistical Signal Processing, Vol. II: Detection Theory*, Prentice
+   Hall (1998), ch. 6 (composite hypotheses: the Bayesian approach and the generalised likelihood ratio).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -55,11 +62,13 @@ __all__ = [
     "fit_subspace_reference",
     "fleet_calibration",
     "ledoit_wolf",
+    "combine_zones",
     "pooled_statistic",
     "profile_features",
     "SpikedCovariance",
     "spiked_covariance",
     "subspace_statistic",
+    "zone_null_score",
 ]
 
 
@@ -315,6 +324,9 @@ class SubspaceReference:
         Healthy passes used.
     twin_stiffness_factor, twin_track
         The twin's calibrated stiffness factor and track (:class:`TemplateBank`).
+    design_inverse
+        ``(XᵀX)⁻¹`` of the healthy design, shape ``(q, q)``, for the leverage of a new pass
+        (:meth:`leverage`); ``None`` (older files): leverage 0.
     """
 
     sensors: tuple[str, ...]
@@ -334,6 +346,7 @@ class SubspaceReference:
     n_passes: int
     twin_stiffness_factor: float = 1.0
     twin_track: str = "smooth"
+    design_inverse: NDArray[np.float64] | None = None
 
     @property
     def bank(self) -> TemplateBank:
@@ -347,6 +360,16 @@ class SubspaceReference:
         x = _design(covariates, self.covariate_names, np.asarray(self.covariate_centre),
                     np.asarray(self.covariate_scale), self.speed_degree)
         return np.asarray((x @ self.coefficients)[0])
+
+    def leverage(self, covariates: Mapping[str, float]) -> float:
+        """``h = x₀ᵀ(XᵀX)⁻¹x₀`` of a new pass: its residual ``y − μ̂(c)`` has covariance ``(1 + h)·Σ``, as
+        the fitted mean carries its own estimation error (the prediction-interval term of linear
+        regression); ``h`` grows as the covariates leave the healthy passes' centre."""
+        if self.design_inverse is None:
+            return 0.0
+        x = _design(covariates, self.covariate_names, np.asarray(self.covariate_centre),
+                    np.asarray(self.covariate_scale), self.speed_degree)[0]
+        return float(max(x @ np.asarray(self.design_inverse) @ x, 0.0))
 
     def in_range(self, covariates: Mapping[str, float]) -> bool:
         """Whether every covariate lies inside the healthy range."""
@@ -414,6 +437,7 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
         sigma, shrink = ledoit_wolf(res * math.sqrt(n / max(n - x.shape[1], 1)))
         prec = np.asarray(np.linalg.inv(sigma), dtype=np.float64)
     rng = np.array([[float(np.min(cols[k])), float(np.max(cols[k]))] for k in names]).reshape(len(names), 2)
+    gram_inv = np.asarray(np.linalg.pinv(x.T @ x), dtype=np.float64)
     return SubspaceReference(sensors=f0.sensors, position_m=np.asarray(f0.position_m), covariate_names=tuple(names),
                              covariate_centre=centre, covariate_scale=scale, speed_degree=deg, coefficients=coef,
                              precision=prec, shrinkage=float(shrink), covariate_range=rng,
@@ -421,7 +445,8 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
                              zone_edges_m=np.asarray(bank.zone_edges_m, dtype=np.float64),
                              templates=np.asarray(bank.templates, dtype=np.float64),
                              nuisance=np.asarray(bank.nuisance, dtype=np.float64), n_passes=n,
-                             twin_stiffness_factor=float(bank.stiffness_factor), twin_track=str(bank.track))
+                             twin_stiffness_factor=float(bank.stiffness_factor), twin_track=str(bank.track),
+                             design_inverse=gram_inv)
 
 
 @dataclass(frozen=True)
@@ -431,15 +456,26 @@ class SubspaceResult:
     Parameters
     ----------
     statistic
-        ``max_k T_k`` (standard normal per zone for a healthy pass in the linear-Gaussian model).
+        The zones' combined statistic (:func:`combine_zones`) as a standard-normal quantile of its own
+        null distribution (:func:`zone_null_score`): about N(0, 1) for a healthy pass whatever the
+        number and correlation of the zones.
     zone_statistics
-        ``T_k`` per zone, shape ``(K,)``.
+        ``T_k`` per zone, divided by ``√(1 + h)`` (:meth:`SubspaceReference.leverage`), shape ``(K,)``:
+        standard normal per zone for a healthy pass in the linear-Gaussian model.
     zone
         Index of the winning zone.
     location_m
         Centre of the winning zone from the bridge start, m.
     in_range
         Whether the pass's covariates lie in the healthy range.
+    max_zone_statistic
+        ``max_k T_k`` itself.
+    leverage
+        ``h`` of the pass.
+    combined
+        The :func:`combine_zones` statistic before its normal score.
+    amplitudes
+        Each zone's predicted ``d′`` (the nuisance-projected template's norm in the healthy metric).
     """
 
     statistic: float
@@ -447,21 +483,54 @@ class SubspaceResult:
     zone: int
     location_m: float
     in_range: bool
+    max_zone_statistic: float = math.nan
+    leverage: float = 0.0
+    combined: float = math.nan
+    amplitudes: NDArray[np.float64] | None = None
 
 
 def _projected_templates(t: NDArray[np.float64], nuis: NDArray[np.float64],
-                         prec: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Templates with the nuisance span removed in the ``Σ⁻¹`` metric, scaled to unit ``Σ⁻¹`` norm."""
+                         prec: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Templates with the nuisance span removed in the ``Σ⁻¹`` metric, scaled to unit ``Σ⁻¹`` norm, and
+    their norms before scaling (each zone's predicted signal-to-noise ratio ``d′``)."""
     if nuis.size:
         pn = prec @ nuis.T
         g = nuis @ pn
         t = t - (t @ pn) @ np.linalg.pinv(g) @ nuis
-    norm = np.sqrt(np.einsum("kp,pq,kq->k", t, prec, t))
-    return np.asarray(t / np.where(norm > 0, norm, np.inf)[:, None])
+    norm = np.sqrt(np.clip(np.einsum("kp,pq,kq->k", t, prec, t), 0.0, None))
+    return np.asarray(t / np.where(norm > 0, norm, np.inf)[:, None]), np.asarray(norm)
 
 
-def subspace_statistic(features: ProfileFeatures, reference: SubspaceReference) -> SubspaceResult:
-    """The matched-subspace statistic of one pass against ``reference`` (see the module docstring)."""
+Combine = Literal["mixture", "max"]
+
+
+def combine_zones(z: NDArray[np.float64], amplitudes: NDArray[np.float64], how: Combine) -> NDArray[np.float64]:
+    """The detection statistic of zone statistics ``z`` (shape ``(..., K)``).
+
+    ``"max"``: ``max_k T_k`` (the generalised likelihood ratio over zones). ``"mixture"``:
+    ``log (1/K) Σ_k exp(A_k T_k − A_k²/2)``, the log likelihood ratio of a damage of the bank's
+    severity in one unknown zone with a uniform prior over the zones, ``A_k`` the zone's predicted
+    ``d′`` (the Neyman–Pearson detector of that composite hypothesis [3]_): it averages the zones where
+    their signal is weak and tends to the weighted maximum where it is strong.
+    """
+    z = np.asarray(z, dtype=np.float64)
+    if how == "max":
+        return np.asarray(z.max(axis=-1))
+    a = np.asarray(amplitudes, dtype=np.float64)
+    e = a * z - 0.5 * a * a
+    m = e.max(axis=-1, keepdims=True)
+    return np.asarray(m[..., 0] + np.log(np.mean(np.exp(e - m), axis=-1)))
+
+
+def subspace_statistic(features: ProfileFeatures, reference: SubspaceReference, *,
+                       combine: Combine = "mixture") -> SubspaceResult:
+    """The matched-subspace statistic of one pass against ``reference`` (see the module docstring).
+
+    ``combine``: how the zone statistics make the detection statistic (:func:`combine_zones`); the
+    result's ``statistic`` is its standard-normal score under the healthy model
+    (:func:`zone_null_score`), the zone the most likely one.
+    """
+    check_choice(combine, "combine", ("mixture", "max"))
     if features.sensors != reference.sensors or features.position_m.shape != reference.position_m.shape:
         raise ValueError(f"the pass has sensors {list(features.sensors)} on {features.position_m.shape[0]} "
                          f"positions, the reference {list(reference.sensors)} on {reference.position_m.shape[0]}")
@@ -471,12 +540,86 @@ def subspace_statistic(features: ProfileFeatures, reference: SubspaceReference) 
     r = features.vector - reference.expected(features.covariates)
     t, nuis = reference.bank.at(features.speed_mps)
     prec = np.asarray(reference.precision)
-    w = _projected_templates(t, nuis, prec)
-    z = w @ (prec @ r)
-    k = int(np.argmax(z))
+    w, amp = _projected_templates(t, nuis, prec)
+    pw = w @ prec
+    h = reference.leverage(features.covariates)
+    z = (pw @ r) / math.sqrt(1.0 + h)
+    k = int(np.argmax(z if combine == "max" else amp * z - 0.5 * amp * amp))
     edges = np.asarray(reference.zone_edges_m)
-    return SubspaceResult(float(z[k]), z, k, float(0.5 * (edges[k, 0] + edges[k, 1])),
-                          reference.in_range(features.covariates))
+    value = float(combine_zones(z, amp, combine))
+    score = zone_null_score(value, pw @ w.T, amplitudes=amp, combine=combine)
+    return SubspaceResult(score, z, k, float(0.5 * (edges[k, 0] + edges[k, 1])),
+                          reference.in_range(features.covariates), float(z.max()), h, value, amp)
+
+
+NULL_DRAWS = 8000
+"""Monte Carlo draws of the healthy statistic in :func:`zone_null_score`."""
+NULL_TAIL_P = 0.05
+"""Beyond the healthy statistic's upper ``NULL_TAIL_P`` quantile the tail is extrapolated (see there)."""
+
+
+@functools.lru_cache(maxsize=8)
+def _normal_draws(n: int, k: int, seed: int) -> NDArray[np.float64]:
+    """Seeded standard-normal draws ``(n, k)``, kept (read-only) for the next pass of the same layout."""
+    z = np.random.default_rng(seed).standard_normal((n, k))
+    z.flags.writeable = False
+    return z
+
+
+def zone_null_score(value: float, correlation: NDArray[np.float64], /, *, amplitudes: NDArray[np.float64] | None = None,
+                    combine: Combine = "max", draws: int = NULL_DRAWS, seed: int = 0) -> float:
+    """``Φ⁻¹(P(s(Z) ≤ value))`` for ``Z ~ N(0, C)`` (``C`` = ``correlation``, unit diagonal) and ``s`` the
+    :func:`combine_zones` statistic: a statistic of correlated standard-normal zone statistics as a
+    standard-normal score.
+
+    A maximum (or mixture) over ``K`` correlated zone statistics is not Gaussian: its upper tail is that
+    of the largest of about ``K_eff`` independent ones, so a Gaussian or Student-t threshold fitted to a
+    few healthy values is exceeded two to three times too often at a 1 % rate. Mapped through its own
+    null distribution it is N(0, 1) in the model, and the healthy baseline's Student-t fit then adjusts
+    only for how far the real passes are from the model (offset and spread).
+
+    The null distribution is a seeded Monte Carlo (``draws`` values, the same for the same ``C``);
+    above its ``1 − NULL_TAIL_P`` quantile ``s_q`` the tail is the union bound
+    ``p(s) ∝ Σ_k Q(g_k(s))`` scaled to the Monte Carlo at ``s_q`` (``Q`` the normal upper tail,
+    ``g_k(s) = s`` for the maximum and ``(s + log K + A_k²/2)/A_k`` for the mixture: the value zone
+    ``k`` alone must reach), so the score keeps growing and ranks strong detections instead of
+    saturating.
+    """
+    c = np.asarray(correlation, dtype=np.float64)
+    if c.ndim != 2 or c.shape[0] != c.shape[1] or c.shape[0] == 0:
+        raise ValueError(f"correlation must be a non-empty square matrix, got shape {c.shape}")
+    check_choice(combine, "combine", ("mixture", "max"))
+    n_z = c.shape[0]
+    a = np.ones(n_z) if amplitudes is None else np.asarray(amplitudes, dtype=np.float64)
+    if a.shape != (n_z,):
+        raise ValueError(f"amplitudes must have shape ({n_z},), got {a.shape}")
+    if not math.isfinite(value):
+        return value
+    from scipy.special import log_ndtr, logsumexp, ndtri, ndtri_exp
+
+    d = np.sqrt(np.clip(np.diag(c), 1e-300, None))
+    c = c / np.outer(d, d)
+    wv, v = np.linalg.eigh(c)
+    wv, v = np.clip(wv[::-1], 0.0, None), v[:, ::-1]
+    # Zone statistics of neighbouring zones are strongly correlated: a few components carry C (to 1e-4 of
+    # its trace), which keeps the draws cheap for a bank of hundreds of zones.
+    r = int(np.searchsorted(np.cumsum(wv), (1 - 1e-4) * float(np.sum(wv)))) + 1
+    root = v[:, :r] * np.sqrt(wv[:r])
+    m = np.sort(combine_zones(_normal_draws(draws, r, seed) @ root.T, a, combine))
+    s_q = float(m[int(math.ceil((1 - NULL_TAIL_P) * draws)) - 1])
+    if value <= s_q:
+        # Empirical CDF with a half-draw continuity correction (never 0 or 1).
+        below = float(np.searchsorted(m, value, side="right"))
+        return float(ndtri((below + 0.5) / (draws + 1.0)))
+    pos = np.clip(a, 1e-12, None)
+
+    def log_union(s: float) -> float:
+        g = np.full(n_z, s) if combine == "max" else (s + math.log(n_z) + 0.5 * pos * pos) / pos
+        return float(logsumexp(log_ndtr(-g)))
+
+    log_p_q = math.log(float(np.count_nonzero(m > s_q)) + 0.5) - math.log(draws + 1.0)
+    log_p = min(log_p_q + log_union(value) - log_union(s_q), log_p_q)
+    return float(-ndtri_exp(log_p))
 
 
 def pooled_statistic(zone_statistics: Sequence[Sequence[float]]) -> tuple[float, int]:

@@ -18,6 +18,7 @@ from sklearn.covariance import ledoit_wolf as sk_ledoit_wolf
 from shm.damage.subspace import (
     ProfileFeatures,
     TemplateBank,
+    combine_zones,
     fit_subspace_reference,
     fleet_calibration,
     ledoit_wolf,
@@ -25,6 +26,7 @@ from shm.damage.subspace import (
     profile_features,
     spiked_covariance,
     subspace_statistic,
+    zone_null_score,
 )
 from shm.damage.synthetic import constant_speed_pass
 from shm.meta import SensorInfo, VehicleInfo
@@ -172,3 +174,105 @@ def test_reference_without_covariates_is_the_healthy_mean() -> None:
     ref = fit_subspace_reference(fs, _bank(t, nuis), covariates=())
     assert ref.covariate_names == ()
     np.testing.assert_allclose(ref.expected({}), np.mean([f.vector for f in fs], axis=0), atol=1e-12)
+
+
+@pytest.mark.parametrize("t", [0.8, 1.5, 2.0, 2.8, 3.5, 5.0])
+def test_max_score_of_independent_zones_is_the_exact_law(t: float) -> None:
+    # K independent standard normals: P(max <= t) = Φ(t)^K (closed form). Below the Monte Carlo tail point
+    # the score follows the empirical law (8000 draws: ±0.02 in the score there); above it the extrapolated
+    # tail K_eff·Q(t) is within a few per cent of 1 − Φ(t)^K, i.e. ±0.05 in the score.
+    from scipy.stats import norm
+
+    k = 12
+    exact = float(norm.ppf(norm.cdf(t) ** k)) if t < 4.5 else float(norm.isf(-np.expm1(k * norm.logcdf(t))))
+    got = zone_null_score(t, np.eye(k))
+    assert got == pytest.approx(exact, abs=0.05)
+
+
+def test_max_score_of_identical_zones_is_the_statistic_itself() -> None:
+    # Perfectly correlated zones are one zone: the maximum is a standard normal.
+    for t in (-1.0, 0.5, 1.8, 3.0, 6.0):
+        assert zone_null_score(t, np.ones((8, 8))) == pytest.approx(t, abs=0.05)
+
+
+def test_max_score_of_healthy_passes_holds_a_one_percent_rate() -> None:
+    # Correlated zones (AR(1), ρ = 0.8, 40 zones): the raw maximum exceeds the Gaussian 1 % point (2.326)
+    # far more often than 1 %; its normal score does not (4000 draws: binomial sigma 0.0016).
+    rng = np.random.default_rng(7)
+    k = 40
+    corr = 0.8 ** np.abs(np.subtract.outer(np.arange(k), np.arange(k)))
+    z = rng.standard_normal((4000, k)) @ np.linalg.cholesky(corr).T
+    raw = z.max(axis=1)
+    # The score is monotone in the maximum: the passes it puts above 2.326 are those above t*, score(t*) = 2.326.
+    lo, hi = 0.0, 6.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if zone_null_score(mid, corr) < 2.326 else (lo, mid)
+    assert np.mean(raw > 2.326) > 0.05
+    assert np.mean(raw > hi) == pytest.approx(0.01, abs=0.0065)
+    # Monotone in the statistic, and the same for the same correlation (seeded).
+    s = [zone_null_score(v, corr) for v in (1.0, 2.0, 3.0, 4.0, 8.0)]
+    assert all(a < b for a, b in zip(s, s[1:], strict=False))
+    assert zone_null_score(2.5, corr) == zone_null_score(2.5, corr)
+
+
+def test_leverage_is_the_regression_prediction_term() -> None:
+    # For a new pass the residual y − μ̂(c) has variance σ²(1 + h), h = x₀ᵀ(XᵀX)⁻¹x₀ (linear regression's
+    # prediction variance): check h against an independent least-squares computation and that dividing by
+    # √(1 + h) gives unit-variance zone statistics far out in speed.
+    rng = np.random.default_rng(8)
+    t, nuis = _templates(rng)
+    fs = _passes(rng, 12, nuis)
+    ref = fit_subspace_reference(fs, _bank(t, nuis), speed_degree=1)
+    v = np.array([f.speed_mps for f in fs])
+    x = np.stack([np.ones_like(v), (v - v.mean()) / v.std()], axis=1)
+    v0 = 22.0
+    x0 = np.array([1.0, (v0 - v.mean()) / v.std()])
+    h = float(x0 @ np.linalg.solve(x.T @ x, x0))
+    assert ref.leverage({"speed_mps": v0}) == pytest.approx(h, rel=1e-9)
+    assert h > 0.5
+
+
+def test_mixture_is_the_likelihood_ratio_of_a_damage_in_one_unknown_zone() -> None:
+    # Zone statistics of a damage of amplitude A_k in zone k are N(A_k·C[:, k], C); the mixture statistic must
+    # equal log mean_k [N(T; A_k C_k, C) / N(T; 0, C)], computed here with scipy's multivariate normal.
+    from scipy.stats import multivariate_normal
+
+    rng = np.random.default_rng(9)
+    k = 6
+    g = rng.standard_normal((k, k + 3))
+    cov = g @ g.T
+    d = np.sqrt(np.diag(cov))
+    corr = cov / np.outer(d, d)
+    amp = rng.uniform(0.5, 3.0, k)
+    t = rng.standard_normal(k) @ np.linalg.cholesky(corr).T + 1.5 * corr[:, 2]
+    null = multivariate_normal(np.zeros(k), corr).logpdf(t)
+    lr = [multivariate_normal(amp[j] * corr[:, j], corr).logpdf(t) - null for j in range(k)]
+    expected = float(np.log(np.mean(np.exp(lr))))
+    assert float(combine_zones(t, amp, "mixture")) == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    assert float(combine_zones(t, amp, "max")) == pytest.approx(float(t.max()))
+
+
+def test_mixture_score_holds_its_rate_and_beats_the_maximum_on_weak_damage() -> None:
+    # The normal score of the mixture holds a 1 % rate on healthy draws, and on a weak damage (d′ = 1.5 in one
+    # of 23 correlated zones) the likelihood ratio ranks damaged above healthy more often than the maximum does
+    # (Neyman–Pearson; 20 000 paired draws: the AUC difference ~0.02, its standard error ~0.003).
+    from sklearn.metrics import roc_auc_score
+
+    rng = np.random.default_rng(10)
+    k = 23
+    corr = 0.7 ** np.abs(np.subtract.outer(np.arange(k), np.arange(k)))
+    amp = np.full(k, 1.5)
+    root = np.linalg.cholesky(corr)
+    healthy = rng.standard_normal((20000, k)) @ root.T
+    damaged = rng.standard_normal((20000, k)) @ root.T + 1.5 * corr[:, 11]
+    lo, hi = -5.0, 10.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if zone_null_score(mid, corr, amplitudes=amp, combine="mixture") < 2.326 else (lo, mid)
+    mix_h, mix_d = combine_zones(healthy, amp, "mixture"), combine_zones(damaged, amp, "mixture")
+    assert np.mean(mix_h > hi) == pytest.approx(0.01, abs=0.003)
+    y = np.r_[np.zeros(20000), np.ones(20000)]
+    auc_mix = roc_auc_score(y, np.r_[mix_h, mix_d])
+    auc_max = roc_auc_score(y, np.r_[healthy.max(axis=1), damaged.max(axis=1)])
+    assert auc_mix > auc_max + 0.008

@@ -1,0 +1,158 @@
+"""A simulated monitoring day per scenario, train-mounted sensors only, through the documented commands.
+
+For each scenario drawn from ``configs/populations/drive_by.toml`` (``shm scenarios sample``), with the
+bridge-mounted sensors removed (a deck temperature sensor, 1 Hz, σ 0.1 °C, kept as the covariate):
+
+1. ``shm simulate`` ``--baseline`` healthy passes (their own pass seed) and ``shm baseline`` on them with
+   a pipeline of the ``twin`` method only and the twin rules of ``configs/alarms/drive_by.toml``;
+2. ``shm simulate`` a day of ``--healthy`` healthy passes followed by ``--damaged`` passes with the
+   scenario's damage zone (``onset_pass`` = ``--healthy``), 10 min apart, and ``shm analyze`` it;
+3. from ``shm analyze``'s alarm transitions: damage alarms raised during the healthy part (target 0) and
+   the number of damaged passes until the first alarm (target ≤ 10).
+
+Run (the held-out population's first scenarios, once)::
+
+    .venv/bin/python benchmarks/drive_by_day.py --seed 2 --only 0,1,2 --out day.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import datetime as dt
+import math
+import multiprocessing as mp
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+REPO = Path(__file__).resolve().parents[1]
+SPEC = REPO / "configs" / "populations" / "drive_by.toml"
+RULES = REPO / "configs" / "alarms" / "drive_by.toml"
+SHM = [sys.executable, "-m", "shm.cli.main"]
+TEMPERATURE = {"name": "deck_temp", "on": "bridge", "quantity": "temperature", "fs_hz": 1.0, "noise_std": 0.1}
+
+
+def _run(*args: str, cwd: Path) -> str:
+    out = subprocess.run([*SHM, *args], capture_output=True, text=True, cwd=cwd)
+    if out.returncode != 0:
+        raise RuntimeError(f"shm {' '.join(args)} exited {out.returncode}: {out.stderr.strip()[-400:]}")
+    return out.stdout
+
+
+def _write(path: Path, data: dict[str, Any]) -> Path:
+    from simulator.toml_write import dumps
+
+    path.write_text(dumps(data))
+    return path
+
+
+def _files(src: Path, tmp: Path, a: dict[str, Any]) -> tuple[Path, Path, Path]:
+    """Healthy and day scenarios, and the pipeline (twin only, twin rules)."""
+    data = tomllib.loads(src.read_text())
+    data["sensors"] = [s for s in data["sensors"] if s.get("on") == "vehicle"]
+    data["sensors"].append({**TEMPERATURE, "x_m": 0.5 * float(sum(data["bridge"]["spans_m"]))})
+    healthy = copy.deepcopy(data)
+    healthy["bridge"].pop("damage", None)
+    healthy["passes"]["count"] = a["baseline"]
+    healthy["passes"]["seed"] = int(data["passes"]["seed"]) + 1
+    day = copy.deepcopy(data)
+    day["bridge"]["damage"][0]["onset_pass"] = a["healthy"]
+    day["passes"]["count"] = a["healthy"] + a["damaged"]
+    day["passes"]["gap_s"] = 600.0
+    rules = tomllib.loads(RULES.read_text())
+    twin_rules = {"site": "", "rules": [r for r in rules["rules"] if r["method"] == "twin"]}
+    _write(tmp / "alarms.toml", twin_rules)
+    pipe = {"site": "", "alarms": "alarms.toml", "baseline_fit": {"false_alarm_rate": a["false_alarm_rate"]},
+            "methods": [{"name": "twin", "sensors": "auto"}]}
+    return _write(tmp / "healthy.toml", healthy), _write(tmp / "day.toml", day), _write(tmp / "pipeline.toml", pipe)
+
+
+def study(item: tuple[str, dict[str, Any]]) -> dict[str, Any]:
+    path, a = item
+    src = Path(path)
+    row: dict[str, Any] = {"scenario": src.stem}
+    t0 = time.perf_counter()
+    try:
+        with tempfile.TemporaryDirectory(prefix="shm-day-") as d:
+            tmp = Path(d)
+            healthy, day, pipe = _files(src, tmp, a)
+            _run("simulate", str(healthy), "--out", "base.mcap", "--no-progress", cwd=tmp)
+            _run("baseline", "base.mcap", "--config", str(pipe), "--out", "b.npz", cwd=tmp)
+            _run("simulate", str(day), "--out", "day.mcap", "--start", "2026-06-01T00:00:00Z", "--no-progress", cwd=tmp)
+            out = _run("analyze", "day.mcap", "--config", str(pipe), "--baseline", "b.npz", "--out", "r.csv",
+                       "--no-progress", cwd=tmp)
+            rows = pd.read_csv(tmp / "r.csv")
+    except RuntimeError as exc:
+        row["errors"] = str(exc)
+        return row
+    order = list(rows.sort_values("t_ns").drop_duplicates("pass_id").pass_id)
+    pos = {p: i for i, p in enumerate(order)}
+    raised = [ln.split() for ln in out.splitlines() if ln.strip().startswith("alarm raised")]
+    passes = [(ln[4], pos.get(ln[-1], -1)) for ln in raised if ln[2] == "alarm"]
+    n_h = a["healthy"]
+    row["passes"] = len(order)
+    row["false_alarms"] = sum(1 for _, i in passes if 0 <= i < n_h)
+    after = sorted(i - n_h + 1 for _, i in passes if i >= n_h)
+    row["first_alarm_after_onset"] = after[0] if after else math.nan
+    row["first_alarm_rule"] = next((r for r, i in passes if i >= n_h and i - n_h + 1 == after[0]), "") if after else ""
+    twin = rows[(rows.method == "twin")]
+    for metric in ("score", "fleet_score"):
+        v = twin[twin.metric == metric].set_index("pass_id").value
+        h = v[[p for p in order[:n_h] if p in v.index]]
+        row[f"healthy_max_{metric}"] = float(h.max()) if len(h) else math.nan
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--spec", default=str(SPEC))
+    ap.add_argument("--seed", type=int, default=2)
+    ap.add_argument("--count", type=int, default=16, help="scenarios drawn (then --only picks)")
+    ap.add_argument("--only", default="0,1,2", help="comma-separated scenario indices")
+    ap.add_argument("--baseline", type=int, default=30)
+    ap.add_argument("--healthy", type=int, default=200)
+    ap.add_argument("--damaged", type=int, default=20)
+    ap.add_argument("--false-alarm-rate", type=float, default=0.01)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out")
+    a = ap.parse_args(argv)
+    args = {"baseline": a.baseline, "healthy": a.healthy, "damaged": a.damaged, "false_alarm_rate": a.false_alarm_rate}
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([*SHM, "scenarios", "sample", a.spec, "--count", str(a.count), "--seed", str(a.seed),
+                        "--out", tmp], check=True, stdout=subprocess.DEVNULL)
+        paths = sorted(str(p) for p in Path(tmp).glob("*.toml") if p.name != "spec.toml")
+        keep = {int(i) for i in a.only.split(",")} if a.only else set(range(len(paths)))
+        items = [(p, args) for i, p in enumerate(paths) if i in keep]
+        rows = []
+        with mp.get_context("spawn").Pool(a.workers) as pool:
+            for r in pool.imap(study, items):
+                rows.append(r)
+                print(r, file=sys.stderr, flush=True)
+    df = pd.DataFrame(rows)
+    wall = time.perf_counter() - start
+    head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "
+            f"{platform.python_version()}, {a.workers} workers, {wall:.0f} s wall: `benchmarks/drive_by_day.py "
+            f"--seed {a.seed} --count {a.count} --only {a.only} --baseline {a.baseline} --healthy {a.healthy} "
+            f"--damaged {a.damaged} --false-alarm-rate {a.false_alarm_rate}`")
+    sys.path.insert(0, str(Path(__file__).parent))
+    from drive_by_validation import _markdown
+
+    text = head + "\n\n" + _markdown(df) + "\n"
+    print(text)
+    if a.out:
+        Path(a.out).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
