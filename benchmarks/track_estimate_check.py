@@ -4,8 +4,9 @@ One noise-free pass at 20 m/s over a 30 m span on an ISO 8608 class B profile (s
 file), for a quarter car (axle on a tyre spring) and a two-axle vehicle (axles in rigid contact); the
 profile is estimated as the twin method does (:func:`shm.damage.track_estimate.axle_curvature`,
 :func:`~shm.damage.track_estimate.profile_from_curvature`, 40 m high-pass) and compared with the true
-one over 1–40 m wavelengths: correlation and rms ratio. The estimator assumes a wheel in contact with
-the rail; a tyre between rail and axle breaks that assumption near the axle's own frequency.
+one over 1–40 m wavelengths: correlation and rms ratio, before and after dividing by the axle sensor's
+transfer from the rail (:func:`simulator.twin.deconvolve_axles`). The estimator assumes a wheel in
+contact with the rail; a tyre between rail and axle breaks that assumption near the axle's own frequency.
 
 Run::
 
@@ -35,13 +36,15 @@ def main() -> int:
     from simulator.run import simulate_pass
     from simulator.scenario import load_scenario
     from simulator.toml_write import dumps
+    from simulator.twin import axle_transfer, deconvolve_axles
 
     dx = 0.125
     prof = random_profile("iso8608", "B", x_start_m=-60, x_end_m=80, rng=np.random.default_rng(1), dx_m=0.05)
     x = prof.x_m
     z = prof.elevation_m(x)
-    print("| vehicle | correlation with the true profile (1–40 m) | rms estimated / true |")
-    print("|---|---|---|")
+    print("| vehicle | correlation with the true profile (1–40 m) | rms estimated / true | after deconvolving "
+          "the axle's transfer: correlation | rms ratio |")
+    print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         track = Path(tmp) / "profile.csv"
         np.savetxt(track, np.c_[x, z], delimiter=",", header="x_m,z_m", comments="")
@@ -56,7 +59,8 @@ def main() -> int:
                                  "quantity": "acceleration", "fs_hz": 200.0}]}
             path = Path(tmp) / f"{name}.toml"
             path.write_text(dumps(data))
-            b = simulate_pass(load_scenario(path))
+            sc = load_scenario(path)
+            b = simulate_pass(sc)
             ac = axle_curvature(b, sensors=["ax"], x_start_m=-15.0, x_end_m=38.0, dx_m=dx)
             ex, ez = profile_from_curvature([ac], wavelength_max_m=40.0)
             sos_hp = butter_sos(fs_hz=1 / dx, f_low_hz=1 / 40.0, order=2)
@@ -64,8 +68,14 @@ def main() -> int:
             true = filtfilt(filtfilt(np.interp(ex, x, z), sos=sos_hp), sos=sos_lp)
             est = filtfilt(ez, sos=sos_lp)
             keep = slice(40, -40)  # away from the filters' edges
-            cc = float(np.corrcoef(est[keep], true[keep])[0, 1])
-            print(f"| {name} | {cc:.3f} | {np.std(est[keep]) / np.std(true[keep]):.2f} |")
+            axle = [s for s in b.train.sensors if s.name == "ax"]
+            inverse = deconvolve_axles(ex, ez, lambda k, sc=sc, axle=axle: axle_transfer(sc, axle, k, 20.0))
+            dec = filtfilt(inverse, sos=sos_lp)
+            cells = []
+            for e in (est, dec):
+                cells += [f"{float(np.corrcoef(e[keep], true[keep])[0, 1]):.3f}",
+                          f"{np.std(e[keep]) / np.std(true[keep]):.2f}"]
+            print(f"| {name} | " + " | ".join(cells) + " |")
     return 0
 
 

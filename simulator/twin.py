@@ -43,8 +43,8 @@ from simulator.scenario import (
     VehicleConfig,
 )
 
-__all__ = ["BAND_STEPS", "CALIBRATION_BOUNDS", "NUISANCE", "VEHICLE_STEPS", "calibrate_stiffness", "template_bank",
-           "twin_dt_s", "twin_scenario", "zone_bank"]
+__all__ = ["BAND_STEPS", "CALIBRATION_BOUNDS", "NUISANCE", "VEHICLE_STEPS", "axle_transfer", "calibrate_stiffness",
+           "deconvolve_axles", "template_bank", "twin_dt_s", "twin_scenario", "zone_bank"]
 
 NUISANCE = ("speed", "load", "stiffness")
 """Nuisance directions of :func:`template_bank`, in order."""
@@ -149,6 +149,66 @@ def twin_dt_s(sc: Scenario, band_hz: float) -> float:
     return 1.0 / integration_rate_hz(need, [s.fs_hz for s in sc.sensors])
 
 
+AXLE_DECONVOLUTION_EPS = 0.01
+"""Wiener regularisation of :func:`axle_transfer`'s inverse: the gain is at most ``1/(2√ε)`` (5×)."""
+
+
+def axle_transfer(sc: Scenario, sensors: Sequence[SensorInfo], wavenumber_cpm: NDArray[np.float64],
+                  speed_mps: float) -> NDArray[np.complex128]:
+    """Displacement of each axle sensor's DOF per unit rail elevation, averaged over ``sensors``, at the
+    wavenumbers ``wavenumber_cpm`` (cycles/m) and ``speed_mps``: ``H(k)`` of the vehicles on a rigid rail.
+
+    The free DOFs ``f`` of a vehicle respond to its contact DOFs ``c`` (held on the rail) as
+    ``q_f = −(K_ff + iωC_ff − ω²M_ff)⁻¹ (K_fc + iωC_fc − ω²M_fc) q_c`` with ``ω = 2πvk``; contact ``i``
+    sits ``Δ_i`` behind the sensor's axle, so it sees the rail ``e^{−2πikΔ_i}`` later in the sensor's
+    own coordinate. A wheel in rigid contact gives ``H = 1``; an axle on a tyre spring does not, near
+    its own frequency, and the rail profile estimated from its acceleration
+    (:mod:`shm.damage.track_estimate`) is then ``H`` times the rail profile.
+    """
+    from simulator.trains import place_vehicles
+
+    placed, _, _ = place_vehicles(sc)
+    k = np.asarray(wavenumber_cpm, dtype=np.float64)
+    w = 2 * np.pi * float(speed_mps) * k
+    out = np.zeros(k.shape, dtype=np.complex128)
+    for s in sensors:
+        mdl = placed[int(s.vehicle or 0)].model
+        j = mdl.dof(str(s.dof))
+        contacts = [int(d) for d in mdl.axle_dofs]
+        if j in contacts:
+            out += 1.0
+            continue
+        free = [i for i in range(mdl.n_dof) if i not in contacts]
+        jf = free.index(j)
+        offs = np.asarray(mdl.axle_offsets_m, dtype=np.float64)
+        digits = "".join(ch for ch in str(s.dof) if ch.isdigit())  # "axleN": the N-th axle's contact
+        own = float(offs[min(int(digits) - 1, len(offs) - 1)]) if digits else 0.0
+        h = np.zeros(k.shape, dtype=np.complex128)
+        for n, wn in enumerate(w):
+            a = mdl.K + 1j * wn * mdl.C - wn * wn * mdl.M
+            t = -np.linalg.solve(a[np.ix_(free, free)], a[np.ix_(free, contacts)])
+            h[n] = np.sum(t[jf] * np.exp(-2j * np.pi * k[n] * (offs - own)))
+        out += h
+    return out / max(len(sensors), 1)
+
+
+def deconvolve_axles(x_m: NDArray[np.float64], z_m: NDArray[np.float64], transfer: Callable[[NDArray[np.float64]],
+                     NDArray[np.complex128]], *, eps: float = AXLE_DECONVOLUTION_EPS) -> NDArray[np.float64]:
+    """The rail profile from a profile ``z_m`` estimated from axle accelerations: ``Z·H*/(|H|² + ε)`` (Wiener
+    inverse of :func:`axle_transfer`, evaluated by ``transfer`` at the FFT wavenumbers), zero-padded to
+    twice the length against wrap-around; unchanged where ``H`` is 1 (wheels in rigid contact)."""
+    z = np.asarray(z_m, dtype=np.float64)
+    n = z.shape[0]
+    dx = float(x_m[1] - x_m[0])
+    m = 2 * n
+    k = np.fft.rfftfreq(m, dx)
+    h = transfer(k)
+    if np.all(h == 1.0):  # wheels in rigid contact: the estimate is the profile already
+        return z.copy()
+    spec = np.fft.rfft(z, m) * np.conj(h) / (np.abs(h) ** 2 + eps)
+    return np.asarray(np.fft.irfft(spec, m)[:n], dtype=np.float64)
+
+
 def _with_track(sc: Scenario, path: str) -> Scenario:
     return dataclasses.replace(sc, track=dataclasses.replace(sc.track, profile="file", file=path))
 
@@ -189,7 +249,8 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
                   overlap: bool = True, track_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
                   axle_sensors: Sequence[str] = (), profile_wavelength_max_m: float = 40.0,
                   calibrate_to: tuple[NDArray[np.float64], float] | None = None,
-                  stiffness_factors: Sequence[float] = (1.0,), band_hz: float | None = None) -> TemplateBank:
+                  stiffness_factors: Sequence[float] = (1.0,), band_hz: float | None = None,
+                  deconvolve: bool = False) -> TemplateBank:
     """Damage templates and nuisance directions of the twin at each speed.
 
     Parameters
@@ -220,6 +281,9 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
         The features' highest frequency (e.g. the low-pass at the fastest speed), Hz: the twin's time step
         follows it (:func:`twin_dt_s`) instead of the highest bridge mode it keeps; ``None``: the simulator's
         default step.
+    deconvolve
+        Divide the estimated rail profile by the axle sensors' transfer from the rail
+        (:func:`deconvolve_axles`, :func:`axle_transfer`): needed where an axle rides on a tyre spring.
     stiffness_factors
         Each zone's template is computed with the twin's bending stiffness times each factor, and the bank
         holds them all (``K × len(stiffness_factors)`` templates, zone edges repeated): on rough track a
@@ -271,6 +335,9 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
                 ac = axle_curvature(b, sensors=axle_sensors, x_start_m=float(px[0]), x_end_m=float(px[-1]), dx_m=dx)
                 wx, w = profile_from_curvature([ac], wavelength_max_m=profile_wavelength_max_m)
                 pz = pz - np.interp(px, wx, w)
+                if deconvolve:
+                    sc_ref = scenario(v_ref, factor, track=False, with_axles=True)
+                    pz = deconvolve_axles(px, pz, lambda k: axle_transfer(sc_ref, axle_infos, k, v_ref))
             Path(path).write_text("x_m,z_m\n" + "".join(f"{a:.6f},{b:.9e}\n" for a, b in zip(px, pz, strict=True)))
 
         factor = 1.0

@@ -61,6 +61,8 @@ class TwinParams:
         "auto", doc="rail profile of the twin: estimated from axle accelerometers (auto: when the train has them)")
     track_before_m: float = param(15.0, ge=0.0, le=200.0, doc="profile estimated from this far before the bridge, m")
     track_wavelength_max_m: float = param(40.0, gt=1.0, le=500.0, doc="longest profile wavelength kept, m")
+    track_deconvolve: bool = param(True, doc="divide the estimated rail profile by the axle sensors' transfer "
+                                              "from the rail (axles on tyre springs)")
     axle_features: bool = param(True, doc="the axle accelerometers' profiles are features too (not only the "
                                            "rail profile's source)")
     calibrate: bool = param(False, doc="calibrate the twin's bending stiffness to the healthy passes' mean "
@@ -209,7 +211,8 @@ def _bank(fs: list[TwinFeatures], p: TwinParams) -> Any:
                  zones_per_span=p.zones_per_span, overlap=p.overlap, track_profile=track,
                  axle_sensors=f0.axle.sensors if track is not None else (),
                  profile_wavelength_max_m=p.track_wavelength_max_m, calibrate_to=calibrate_to,
-                 stiffness_factors=p.stiffness_factors, band_hz=hi / p.wavelength_min_m)
+                 stiffness_factors=p.stiffness_factors, band_hz=hi / p.wavelength_min_m,
+                 deconvolve=p.track_deconvolve)
     keep = [i for i, n in enumerate(bank.nuisance_names) if n in p.nuisance]
     return TemplateBank(bank.speeds_mps, bank.zone_edges_m, bank.templates, bank.nuisance[:, keep, :],
                         tuple(bank.nuisance_names[i] for i in keep), stiffness_factor=bank.stiffness_factor,
