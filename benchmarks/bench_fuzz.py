@@ -48,6 +48,9 @@ from typing import Any
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import cpu_model  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 for sub in ("tests", "tests/unit", "tests/integration"):  # the generators live beside the tests
     sys.path.insert(0, str(ROOT / sub))
@@ -292,16 +295,6 @@ def fuzz_recordings(n: int, seed: int, tmp: Path, *, full_every: int, replay_eve
     return list(parts.values())
 
 
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--configs", type=int, default=10_000)
@@ -337,7 +330,7 @@ def main() -> int:
     total = time.perf_counter() - t0
 
     now = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
-    print(f"# bench_fuzz {now}; {_cpu()}, {os.cpu_count()} CPU(s), Python {platform.python_version()}, "
+    print(f"# bench_fuzz {now}; {cpu_model()}, {os.cpu_count()} CPU(s), Python {platform.python_version()}, "
           f"load average {os.getloadavg()[0]:.1f}; seed {args.seed}")
     print(f"| {'input':<38} | {'runs':>6} | {'outcomes':<60} | {'crashes':>7} | {'hangs':>5} | "
           f"{'time':>8} | {'slowest':>7} |")

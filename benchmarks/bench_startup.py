@@ -34,6 +34,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import cpu_model  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -74,16 +77,6 @@ def run_once(argv: list[str], tree: Path) -> tuple[float, float]:
     return wall, _cpu_s() - c0
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def _bytecode(tree: Path) -> str:
     sources = [p for d in ("shm", "simulator", "pipelines") for p in (tree / d).rglob("*.py")]
     cached = sum(Path(importlib.util.cache_from_source(str(p))).exists() for p in sources)
@@ -115,7 +108,7 @@ def main() -> int:
         names = [n for n in cmds if not args.only or n in args.only]
         now = dt.datetime.now().astimezone().isoformat(timespec="seconds")
         writes = "not written (PYTHONDONTWRITEBYTECODE)" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "written"
-        print(f"# bench_startup {now}; {platform.node()}, {_cpu_model()}, {os.cpu_count()} CPU(s), "
+        print(f"# bench_startup {now}; {platform.node()}, {cpu_model()}, {os.cpu_count()} CPU(s), "
               f"Python {platform.python_version()}")
         print(f"# bytecode: {'; '.join(f'{t}: {_bytecode(t)}' for t in trees)}; new ones {writes}")
         print(f"# load average before: {_load()}; {args.repeat} timed runs per command and tree")
