@@ -132,11 +132,6 @@ class Baseline:
         return self.methods.get(method)
 
 
-def _detection_index(cfg: MethodConfig, feats: Any, ref: Any) -> float:
-    indices, _, _ = METHODS[cfg.adapter].index(feats, ref, cfg)
-    return float(indices["damage_index"])
-
-
 def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_alarm_rate: float,
                         min_passes: int, sensors: Sequence[str] = ()) -> MethodBaseline:
     """Baseline of one method from the features of healthy passes.
