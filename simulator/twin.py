@@ -323,20 +323,21 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
 
         def write_track(factor: float) -> None:
             """The estimated profile less the twin's own deflection under the axles (the axles of the
-            measured passes felt both; the twin adds its own)."""
+            measured passes felt both; the twin adds its own), divided by the axles' transfer from the
+            rail when ``deconvolve``."""
             assert track_profile is not None
             px, pz = (np.asarray(a, dtype=np.float64) for a in track_profile)
             if axle_infos:
                 from shm.damage.track_estimate import axle_curvature, profile_from_curvature
 
                 v_ref = float(calibrate_to[1]) if calibrate_to is not None else float(speeds.mean())
-                b = simulate_pass(scenario(v_ref, factor, track=False, with_axles=True))
+                sc_ref = scenario(v_ref, factor, track=False, with_axles=True)
+                b = simulate_pass(sc_ref)
                 dx = float(px[1] - px[0])
                 ac = axle_curvature(b, sensors=axle_sensors, x_start_m=float(px[0]), x_end_m=float(px[-1]), dx_m=dx)
                 wx, w = profile_from_curvature([ac], wavelength_max_m=profile_wavelength_max_m)
                 pz = pz - np.interp(px, wx, w)
                 if deconvolve:
-                    sc_ref = scenario(v_ref, factor, track=False, with_axles=True)
                     pz = deconvolve_axles(px, pz, lambda k: axle_transfer(sc_ref, axle_infos, k, v_ref))
             Path(path).write_text("x_m,z_m\n" + "".join(f"{a:.6f},{b:.9e}\n" for a, b in zip(px, pz, strict=True)))
 

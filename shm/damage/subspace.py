@@ -23,8 +23,8 @@ the template's direction), which is reported as a standard-normal score of its o
 (:func:`zone_null_score`); the most likely zone locates the damage. Not knowing the zone costs
 detection power that no detector can recover: on a bank of ``K`` correlated zones the best per-pass
 AUC is well below the known-zone ``Φ(d′/√2)``. Pooling ``n`` passes (:func:`pooled_statistic`) sums
-each zone's statistic and divides by ``√n``: the pooled index of healthy passes has the per-pass distribution, while a
-persistent damage signal grows as ``√n``.
+each zone's statistic and divides by ``√n``: the pooled index of healthy passes has the per-pass
+distribution, while a persistent damage signal grows as ``√n``.
 
 Glossary: ``p`` features (sensors × positions), ``K`` zones, ``q`` covariate terms.
 
@@ -472,10 +472,6 @@ class SubspaceResult:
         ``max_k T_k`` itself.
     leverage
         ``h`` of the pass.
-    combined
-        The :func:`combine_zones` statistic before its normal score.
-    amplitudes
-        Each zone's predicted ``d′`` (the nuisance-projected template's norm in the healthy metric).
     """
 
     statistic: float
@@ -485,8 +481,6 @@ class SubspaceResult:
     in_range: bool
     max_zone_statistic: float = math.nan
     leverage: float = 0.0
-    combined: float = math.nan
-    amplitudes: NDArray[np.float64] | None = None
 
 
 def _projected_templates(t: NDArray[np.float64], nuis: NDArray[np.float64],
@@ -549,7 +543,7 @@ def subspace_statistic(features: ProfileFeatures, reference: SubspaceReference, 
     value = float(combine_zones(z, amp, combine))
     score = zone_null_score(value, pw @ w.T, amplitudes=amp, combine=combine)
     return SubspaceResult(score, z, k, float(0.5 * (edges[k, 0] + edges[k, 1])),
-                          reference.in_range(features.covariates), float(z.max()), h, value, amp)
+                          reference.in_range(features.covariates), float(z.max()), h)
 
 
 NULL_DRAWS = 8000
