@@ -40,6 +40,9 @@ def register(sub: Subparsers) -> None:
                    help="wait up to this long for a subscriber before publishing (default 0)")
     p.add_argument("--wait-peers", type=int, default=0,
                    help="before publishing, wait (up to --wait-subscribers-s) until linked to this many peers")
+    p.add_argument("--flush-timeout-s", type=float, default=30.0,
+                   help="at the end, wait up to this long until every monitor or recorder has received all "
+                        "messages (default 30)")
     p.add_argument("--stats-json", help="write replay statistics (lateness) to this JSON file")
     p.add_argument("--progress-s", type=float, default=5.0, help="print progress this often, s (default 5; 0: never)")
     add_zenoh_args(p)
@@ -64,6 +67,8 @@ def _run(args: argparse.Namespace) -> int:
         raise CommandError(f"{path}: no such file")
     if args.progress_s < 0:
         raise CommandError(f"--progress-s={args.progress_s} must be >= 0")
+    if not args.flush_timeout_s >= 0:
+        raise CommandError(f"--flush-timeout-s={args.flush_timeout_s} must be >= 0")
     try:
         rate = parse_rate(args.rate)
     except ValueError as exc:
@@ -146,6 +151,8 @@ def _run(args: argparse.Namespace) -> int:
         if reader is not None:
             _warn_damage(path, reader.report)
         reached = reached or any(p.matching_status.matching for p in declared)
+        if reached and sent and not stop.is_set():
+            pub.flush(args.flush_timeout_s)  # the session's close would drop what a slow subscriber has not read
         linked = len(node.session.info.peers_zid()) + len(node.session.info.routers_zid())
         late = pacer.lateness()
         stats = {"file": str(path), "messages": sent, "loops": loops, "rate": args.rate, "reached_subscriber": reached,

@@ -402,4 +402,6 @@ class LiveMonitor:
         self._handle(out, time.time_ns())
         self._check_done()
         self._persist([])
+        if self.publisher.messages:
+            self.publisher.flush(5.0)  # results and alarms reach their subscribers before the session closes
         self.subscriber.undeclare()

@@ -53,4 +53,6 @@ def replay_recording(path: str | Path, node: Any, *, rate: float = 1.0, stop: th
             time.sleep(delay)
         pub.put(raw.topic, bytes(raw.data))
         n += 1
+    if n:
+        pub.flush(10.0)
     return n

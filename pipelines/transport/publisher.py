@@ -44,6 +44,7 @@ class Publisher:
         self._encodings: dict[str, Any] = {}
         self.messages = 0
         self.bytes = 0
+        self._flushes = 0
 
     def declare(self, topic: str) -> Any:
         """The publisher of ``topic`` (declared on first use)."""
@@ -67,6 +68,30 @@ class Publisher:
             pub.put(data, encoding=enc)
         self.messages += 1
         self.bytes += len(data)
+
+    def flush(self, timeout_s: float = 30.0) -> int:
+        """Wait until every :class:`~pipelines.transport.subscriber.Subscriber` reached so far has handled
+        what was published: an empty marker goes out on ``shm/<site>/sync/<token>`` of every site
+        published to, behind the messages, then a query on
+        :data:`~pipelines.transport.subscriber.SYNC_KEY` that each subscriber answers once the marker
+        has come through its callback. Returns the number of answers; other programs' subscribers are
+        not waited for, and ``timeout_s`` bounds the wait for a slow one."""
+        z = self._zenoh
+        self._flushes += 1
+        token = f"{self.node.session.zid()}-{self._flushes}"
+        sites = sorted({t.split("/")[1] for t in self._pubs if t.startswith("shm/") and t.count("/") >= 2})
+        for site in sites:  # a publisher like the data's (a session-level put may not be reliable)
+            marker = self.node.own(self.node.session.declare_publisher(
+                f"shm/{site}/sync/{token}", congestion_control=self._cc, reliability=z.Reliability.RELIABLE,
+                express=self._express))
+            marker.put(b"")
+        n = 0
+        for reply in self.node.session.get(f"shm/*/sync/{token}?{','.join(sites)}", target=z.QueryTarget.ALL,
+                                           consolidation=z.ConsolidationMode.NONE, timeout=timeout_s,
+                                           congestion_control=self._cc, express=self._express):
+            if reply.ok is not None:
+                n += 1
+        return n
 
     def wait_for_peers(self, count: int, timeout_s: float, *, settle_s: float = 0.3) -> bool:
         """Wait until the session is linked to ``count`` peers or routers, then ``settle_s`` for their

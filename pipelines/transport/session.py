@@ -1,8 +1,10 @@
 """Opening and closing Zenoh sessions cleanly, and liveliness tokens.
 
 :func:`open_session` is a context manager: on exit it undeclares everything declared through the
-returned :class:`Node` (subscribers, queryables, tokens, publishers) and closes the session, so no
-Zenoh callback thread keeps the interpreter alive at exit. Without explicit endpoints, the first
+returned :class:`Node` (subscribers, queryables, tokens) and closes the session, so no Zenoh callback
+thread keeps the interpreter alive at exit. Publishers are left to the session's close, which sends
+what is still queued first: undeclaring a publisher drops its messages still in the send queue (a
+replay at ``--rate max`` into a slow subscriber lost up to 4 of 690 that way). Without explicit endpoints, the first
 process listens on :data:`~pipelines.transport.config.DEFAULT_ENDPOINT` and later ones connect to it.
 """
 
@@ -46,7 +48,11 @@ class Node:
         if self._closed:
             return
         self._closed = True
+        import zenoh
+
         for e in reversed(self._entities):
+            if isinstance(e, zenoh.Publisher):
+                continue  # closed with the session, after its queued messages are sent
             try:
                 e.undeclare()
             except Exception:  # already undeclared, or session gone

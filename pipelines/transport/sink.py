@@ -51,7 +51,11 @@ class ZenohSink:
         self.publisher.put(topic, data, encoding=encoding)
 
     def close(self) -> None:
-        self._cm.__exit__(None, None, None)
+        try:
+            if self.publisher.messages:
+                self.publisher.flush(10.0)  # closing drops what a slow subscriber has not read yet
+        finally:
+            self._cm.__exit__(None, None, None)
 
 
 def make_sink(*, config: str | None = None, listen: tuple[str, ...] = (), connect: tuple[str, ...] = (),

@@ -8,6 +8,14 @@ thread: unbounded by default (with reliable, blocking publishers nothing is lost
 buffer** of ``ring_capacity`` messages for a slow consumer that prefers fresh data, which drops
 the oldest message when full and counts every drop. Sample-block sequence numbers feed
 per-stream quality statistics (gaps, duplicates, out-of-order).
+
+Every subscriber also takes part in the **delivery barrier** of
+:meth:`pipelines.transport.publisher.Publisher.flush`: the sender puts an empty marker on
+``shm/<site>/sync/<token>`` behind its messages, then queries :data:`SYNC_KEY`. Zenoh hands one
+sender's messages to a subscriber's callback in the order they were sent, but runs the queryable's
+callback on another thread, so the subscriber answers the query only once the marker has come
+through its own callback: every message before it has then been handled (or queued). Markers are
+not messages: they are neither counted nor queued.
 """
 
 from __future__ import annotations
@@ -28,7 +36,13 @@ from shm.io.schemas import SAMPLE_BLOCK, MessageSchema
 from shm.io.topics import TopicInfo, parse_topic
 from shm.timebase import NS_PER_S
 
-__all__ = ["Incoming", "Subscriber", "SubscriberStats"]
+__all__ = ["SYNC_KEY", "Incoming", "Subscriber", "SubscriberStats"]
+
+SYNC_KEY = "shm/*/sync/**"
+"""Key expression of the delivery barrier's markers and queries."""
+
+#: Longest a subscriber holds a barrier query while it waits for the marker, s.
+SYNC_WAIT_S = 60.0
 
 log = logging.getLogger(__name__)
 
@@ -104,7 +118,29 @@ class Subscriber:
         self.malformed: dict[str, int] = {}  # per topic
         self.reasons: dict[str, int] = {}  # invalid messages per reason (DecodeError.reason, or "internal")
         self.unknown: dict[str, int] = {}
+        import zenoh
+
+        self._key = zenoh.KeyExpr(key)
+        self._markers: deque[str] = deque(maxlen=256)  # tokens of the barrier markers seen, newest last
+        self._marked = threading.Condition(self._lock)
         self._sub = node.own(node.session.declare_subscriber(key, self._callback))
+        self._sync = node.own(node.session.declare_queryable(SYNC_KEY, self._on_sync, complete=False))
+
+    def _on_sync(self, query) -> None:  # type: ignore[no-untyped-def]
+        """Answer a barrier query once its marker came through the data callback (a thread of its own)."""
+        try:
+            parts = str(query.key_expr).split("/")
+            if len(parts) != 4:
+                query.reply_err(f"expected shm/<site>/sync/<token>, got {query.key_expr}")
+                return
+            token = parts[3]
+            marker_sites = str(query.parameters) or "*"
+            if any(self._key.intersects(f"shm/{site}/sync/{token}") for site in marker_sites.split(",")):
+                with self._marked:
+                    self._marked.wait_for(lambda: token in self._markers, timeout=SYNC_WAIT_S)
+            query.reply(f"shm/_/sync/{token}", b"")
+        except Exception:
+            log.debug("sync reply failed", exc_info=True)
 
     def _callback(self, sample) -> None:  # type: ignore[no-untyped-def]
         # Nothing may escape into Zenoh's thread: an exception there is only printed, and the message
@@ -130,6 +166,13 @@ class Subscriber:
         # Zenoh may call this from several threads: counters and queue are updated under the lock.
         now = time.time_ns()
         topic = str(sample.key_expr)
+        if "/sync/" in topic:
+            parts = topic.split("/")
+            if len(parts) == 4 and parts[2] == "sync":  # a barrier marker, not a message
+                with self._marked:
+                    self._markers.append(parts[3])
+                    self._marked.notify_all()
+                return
         data = sample.payload.to_bytes()
         info = self._topics.get(topic, False)
         if info is False:
@@ -204,6 +247,7 @@ class Subscriber:
     def undeclare(self) -> None:
         """Stop receiving (also done when the session closes)."""
         try:
+            self._sync.undeclare()
             self._sub.undeclare()
         except Exception:
             log.debug("undeclare failed", exc_info=True)

@@ -105,3 +105,45 @@ def test_replay_of_a_truncated_file_sends_the_prefix_and_a_corrupt_one_is_refuse
     p = Proc([*shm_command(), "replay", str(tmp_path / "bad.mcap"), "--rate", "max", "--skip-corrupt",
            "--listen", tcp(free_port())], tmp_path, "skip")
     assert p.wait(30) == 1 and "no subscriber received" in p.stderr, p.stderr
+
+
+_SLOW_SUBSCRIBER = """
+import sys, time
+from pipelines.transport.config import ZenohConfig
+from pipelines.transport.session import open_session
+from pipelines.transport.subscriber import Subscriber
+got = []
+def slow(inc):
+    got.append(inc.data)
+    time.sleep(float(sys.argv[2]))  # a consumer far slower than the replay at --rate max
+with open_session(ZenohConfig(listen=(sys.argv[1],))) as node:
+    Subscriber(node, "shm/*/**", on_message=slow)
+    print("ready", flush=True)
+    sys.stdin.readline()
+    print("received", len(got), flush=True)
+"""
+
+
+def test_replay_at_max_rate_waits_until_a_slow_subscriber_has_every_message(tmp_path: Path) -> None:
+    """Oracle: the file's message count. The replay ends (and closes its session) long before a consumer
+    that takes 5 ms per message has read the stream; without the delivery barrier the tail still in
+    flight was lost."""
+    import subprocess
+    import sys
+
+    src = tmp_path / "in.mcap"
+    write_bundles(src, sine_passes(2, duration_s=1.0), site="demo", block_s=0.02)
+    n = len(_messages(src))
+    port = tcp(free_port())
+    sub = subprocess.Popen([sys.executable, "-c", _SLOW_SUBSCRIBER, port, "0.005"], cwd=Path(__file__).parents[2],
+                           stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert sub.stdout is not None and sub.stdout.readline().strip() == "ready", sub.stderr
+        with Proc([*shm_command(), "replay", str(src), "--connect", port, "--wait-subscribers-s", "10",
+                   "--rate", "max"], tmp_path, "replay") as rep:
+            assert rep.wait(60) == 0, rep.stderr
+        out, err = sub.communicate("\n", timeout=30)
+    finally:
+        sub.kill()
+    assert f"received {n}" in out, (n, out, err)
+    assert n > 300  # enough messages that the consumer falls seconds behind
