@@ -21,7 +21,7 @@ import math
 import types
 import typing
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -183,5 +183,5 @@ def wrap_constants(cls: type, data: Any) -> Any:
         else:
             inner = [a for a in (typing.get_args(tp) or (tp,)) if dataclasses.is_dataclass(a)]
             if inner:
-                out[f.name] = wrap_constants(inner[0], v)
+                out[f.name] = wrap_constants(cast(type, inner[0]), v)  # a type: taken from a type hint's args
     return out

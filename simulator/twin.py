@@ -24,6 +24,7 @@ import tempfile
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,6 +42,7 @@ from simulator.scenario import (
     SolverConfig,
     TrackConfig,
     VehicleConfig,
+    VehicleModel,
 )
 
 __all__ = ["BAND_STEPS", "CALIBRATION_BOUNDS", "NUISANCE", "VEHICLE_STEPS", "axle_transfer", "calibrate_stiffness",
@@ -81,8 +83,9 @@ def _vehicle_config(v: object, x0_m: float, k: int) -> VehicleConfig:
     if "mass_kg" not in kw:
         raise ValueError(f"vehicle {k} ({model}): the TrainInfo carries no mass_kg; the twin cannot model it")
     try:
-        return VehicleConfig(model=model, x0_m=x0_m, instrumented=bool(getattr(v, "instrumented", False)),
-                             **kw)  # type: ignore[arg-type]
+        # TrainInfo.model is a plain str: passed on as given
+        return VehicleConfig(model=cast(VehicleModel, model), x0_m=x0_m,
+                             instrumented=bool(getattr(v, "instrumented", False)), **kw)
     except TypeError as exc:
         raise ValueError(f"vehicle {k} ({model}): {exc}") from None
 
@@ -201,7 +204,7 @@ def deconvolve_axles(x_m: NDArray[np.float64], z_m: NDArray[np.float64], transfe
     n = z.shape[0]
     dx = float(x_m[1] - x_m[0])
     m = 2 * n
-    k = np.fft.rfftfreq(m, dx)
+    k = cast(NDArray[np.float64], np.fft.rfftfreq(m, dx))  # float64 at run time; numpy's stub says floating[Any]
     h = transfer(k)
     if np.all(h == 1.0):  # wheels in rigid contact: the estimate is the profile already
         return z.copy()
@@ -349,7 +352,8 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
             if track_profile is not None and axle_infos:  # the deflection under the axles at the calibrated EI
                 write_track(factor)
                 factor = calibrate_stiffness(scenario(float(calibrate_to[1])), np.asarray(calibrate_to[0]), features)
-        templates, nuisance = [], []
+        templates: list[list[NDArray[np.float64]]] = []
+        nuisance: list[list[NDArray[np.float64]]] = []
         for k, f in enumerate(stiffness_factors):
             t_f, n_f = _bank_at(speeds, z, severity, lambda v, f=f: scenario(float(v), factor * f), run)  # type: ignore[misc]
             templates = t_f if k == 0 else [a + b for a, b in zip(templates, t_f, strict=True)]
