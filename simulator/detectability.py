@@ -183,7 +183,7 @@ def noise_free(scenario: Scenario, /) -> Scenario:
     out = dataclasses.replace(scenario, sensors=sensors)
     measurement = getattr(scenario, "measurement", None)
     if measurement is not None:  # every measurement error is off by default
-        out = dataclasses.replace(out, measurement=type(measurement)())  # type: ignore[call-arg]
+        out = dataclasses.replace(out, measurement=type(measurement)())
     return out
 
 

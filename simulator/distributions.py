@@ -20,14 +20,18 @@ import dataclasses
 import math
 import types
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any, NoReturn, cast
 
 import numpy as np
 
 from shm.config import param
 
 __all__ = ["Dist", "const", "wrap_constants"]
+
+Err = Callable[[str, str], NoReturn]
+"""The checker :func:`shm.config.bind` hands to ``_validate``: reports a bad key and raises."""
 
 _KINDS = ("value", "uniform", "loguniform", "normal", "integers", "choice")
 _MAX_REDRAWS = 1000
@@ -56,7 +60,7 @@ class Dist:
     def kind(self) -> str:
         return next(k for k in _KINDS if getattr(self, k) is not None)
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         given = [k for k in _KINDS if getattr(self, k) is not None]
         if len(given) != 1:
             err(given[1] if given else "value", f"give exactly one of {', '.join(_KINDS)}; got "
@@ -172,7 +176,7 @@ def wrap_constants(cls: type, data: Any) -> Any:
         return data
     hints = typing.get_type_hints(cls)
     out = dict(data)
-    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+    for f in dataclasses.fields(cls):
         if f.name not in out:
             continue
         tp, v = hints[f.name], out[f.name]

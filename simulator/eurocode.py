@@ -289,7 +289,7 @@ def comfort_level(body_acceleration_mps2: float) -> ComfortLevel:
         raise ValueError(f"body_acceleration_mps2={body_acceleration_mps2} must be finite")
     for level in ("very good", "good", "acceptable"):
         if b <= COMFORT_LIMITS_MPS2[level]:
-            return level  # type: ignore[return-value]
+            return level
     return "not acceptable"
 
 

@@ -7,7 +7,9 @@ Every error is off by default (an omitted table or key changes nothing), so a sc
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NoReturn
 
 from shm.config import param
 
@@ -23,6 +25,9 @@ __all__ = [
     "SensorErrorConfig",
     "TrainInfoErrorConfig",
 ]
+
+Err = Callable[[str, str], NoReturn]
+"""The checker :func:`shm.config.bind` hands to ``_validate``: reports a bad key and raises."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +46,7 @@ class OdometryErrorConfig:
     axle_event_miss_rate: float = param(0.0, ge=0.0, lt=1.0, doc="probability that an axle event is lost")
     axle_event_extra_rate: float = param(0.0, ge=0.0, le=10.0, doc="spurious axle events per true event (Poisson mean)")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if self.gnss_rate_hz is not None and self.gnss_rate_hz > 1e3:
             err("gnss_rate_hz", f"must be <= 1000 Hz, got {self.gnss_rate_hz}")
 

@@ -9,9 +9,10 @@ docs/simulator.md, "Scenario populations"; :mod:`simulator.population` draws the
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from shm.config import ConfigError, bind, load_toml, param
 from simulator.distributions import Dist, const, wrap_constants
@@ -32,6 +33,9 @@ __all__ = [
     "load_population_spec",
 ]
 
+Err = Callable[[str, str], NoReturn]
+"""The checker :func:`shm.config.bind` hands to ``_validate``: reports a bad key and raises."""
+
 _TOPIC_SAFE = re.compile(r"[A-Za-z0-9_-]+")
 MODELS = ("sprung_mass", "quarter_car", "two_axle", "railcar_10dof")
 BRIDGE_TYPES = ("steel_composite", "prestressed_concrete", "filler_beam_reinforced_concrete")
@@ -43,7 +47,7 @@ def _u(lo: float, hi: float) -> Dist:
     return Dist(uniform=(lo, hi))
 
 
-def _check(err, key: str, d: Dist | None, *, lo: float | None = None, hi: float | None = None,  # type: ignore[no-untyped-def]
+def _check(err: Err, key: str, d: Dist | None, *, lo: float | None = None, hi: float | None = None,
            lo_open: bool = False, hi_open: bool = False, integer: bool = False, boolean: bool = False,
            allowed: tuple[Any, ...] = ()) -> None:
     """Reject a distribution that can give a value of the wrong type or outside ``[lo, hi]``."""
@@ -90,7 +94,7 @@ class BridgeSpec:
     elements_per_span: int = param(40, ge=1)
     modes: int | None = param(None, ge=1, doc="modal reduction to N modes; omit for full FE")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "span_m", self.span_m, lo=4.0, hi=100.0)
         _check(err, "spans", self.spans, lo=1, integer=True)
         _check(err, "equal_spans", self.equal_spans, boolean=True)
@@ -169,7 +173,7 @@ class RailcarSpec:
     primary_damping_ratio: Dist = param(const(0.2))
 
 
-def _positive_all(err, spec: object, prefix: str, skip: tuple[str, ...] = ()) -> None:  # type: ignore[no-untyped-def]
+def _positive_all(err: Err, spec: object, prefix: str, skip: tuple[str, ...] = ()) -> None:
     for name, d in vars(spec).items():
         if isinstance(d, Dist) and name not in skip:
             _check(err, f"{prefix}.{name}", d, lo=0.0, lo_open=not name.endswith("damping_ratio"))
@@ -187,7 +191,7 @@ class VehiclesSpec:
     two_axle: TwoAxleSpec = param(default_factory=TwoAxleSpec)
     railcar_10dof: RailcarSpec = param(default_factory=RailcarSpec)
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "model", self.model, allowed=MODELS)
         _check(err, "count", self.count, lo=1, hi=4, integer=True)
         _check(err, "spacing_m", self.spacing_m, lo=0.0, lo_open=True)
@@ -210,13 +214,14 @@ class VehiclesSpec:
                      "the bogie bounce needs m_b (2π f_bogie)² > k2 = (m/2) (2π f_body)²")
 
 
-def _stiffer(err, key: str, m_low: Dist, f_low: Dist, m_high: Dist, f_high: Dist, share: float,  # type: ignore[no-untyped-def]
+def _stiffer(err: Err, key: str, m_low: Dist, f_low: Dist, m_high: Dist, f_high: Dist, share: float,
              reason: str) -> None:
-    s = [d.support() for d in (m_low, f_low, m_high, f_high)]
-    if any(x is None for x in s):
+    supports = [d.support() for d in (m_low, f_low, m_high, f_high)]
+    s = [x for x in supports if x is not None]
+    if len(s) < len(supports):  # a distribution of strings or booleans
         return
-    lhs = s[0][0] * s[1][0] ** 2  # type: ignore[index]
-    rhs = share * s[2][1] * s[3][1] ** 2  # type: ignore[index]
+    lhs = s[0][0] * s[1][0] ** 2
+    rhs = share * s[2][1] * s[3][1] ** 2
     if not lhs > _KT_MARGIN * rhs:
         err(key, f"{reason} for every draw; the ranges allow {lhs:.4g} <= {rhs:.4g} (×(2π)²): raise the lower "
             "axle/bogie mass or frequency, or lower the upper body mass or frequency")
@@ -226,7 +231,7 @@ def _stiffer(err, key: str, m_low: Dist, f_low: Dist, m_high: Dist, f_high: Dist
 class MotionSpec:
     speed_mps: Dist = param(_u(10.0, 30.0), doc="speed, m/s")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "speed_mps", self.speed_mps, lo=0.0, lo_open=True)
 
 
@@ -237,7 +242,7 @@ class TrackSpec:
     approach_m: Dist = param(const(50.0))
     exit_m: Dist = param(const(20.0))
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "profile", self.profile, allowed=("smooth", "iso8608"))
         _check(err, "class", self.track_class, allowed=tuple("ABCDEFGH"))
         _check(err, "approach_m", self.approach_m, lo=0.0)
@@ -253,7 +258,7 @@ class PassesSpec:
     temperature_spread_c: Dist = param(_u(2.0, 6.0))
     free_vibration_s: Dist = param(const(1.0), doc="solver.free_vibration_s")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "count", self.count, lo=1, integer=True)
         _check(err, "speed_spread_mps", self.speed_spread_mps, lo=0.0)
         _check(err, "mass_spread", self.mass_spread, lo=0.0, hi=1.0, hi_open=True)
@@ -277,7 +282,7 @@ class SensorsSpec:
     rotation_at: tuple[float, ...] = param((0.0, 0.25, 0.5, 0.75, 1.0), ge=0.0, le=1.0,
                                            doc="rotation sensors at these fractions of each span")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "fs_hz", self.fs_hz, lo=0.0, lo_open=True)
         _check(err, "vehicle_snr_db", self.vehicle_snr_db)
         _check(err, "bridge_snr_db", self.bridge_snr_db)
@@ -295,7 +300,7 @@ class DamageSpec:
     onset_pass: Dist | None = param(None, doc="bridge.damage[].onset_pass (omit: damaged from the first pass)")
     growth_per_pass: Dist | None = param(None, doc="bridge.damage[].growth_per_pass (omit: none)")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         _check(err, "position", self.position, lo=0.0, hi=1.0)
         _check(err, "length_ratio", self.length_ratio, lo=0.0, hi=1.0, lo_open=True)
         _check(err, "severity", self.severity, lo=0.0, hi=1.0, hi_open=True)
@@ -321,7 +326,7 @@ class PopulationSpec:
     vary: dict[str, Dist] = field(default_factory=dict, metadata={
         "doc": "dotted scenario keys set from a distribution (e.g. \"measurement.x\" = {uniform = [0, 1]})"})
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if not _TOPIC_SAFE.fullmatch(self.prefix):
             err("prefix", f"only letters, digits, '_' and '-' (it goes into topics), got {self.prefix!r}")
         for key in self.vary:

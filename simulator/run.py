@@ -38,7 +38,7 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal, cast
 
 import numpy as np
 
@@ -50,7 +50,16 @@ from shm.timebase import NS_PER_S
 from simulator.bridge import Bridge, build_bridge, youngs_modulus_pa
 from simulator.checks import check_finite_output, likely_key, vehicle_sensor_target
 from simulator.integrators import hht, newmark
-from simulator.interaction.solve import BridgePoint, Formulation, MarchState, Response, SolverInput, march, prepare
+from simulator.interaction.solve import (
+    BridgePoint,
+    Formulation,
+    MarchState,
+    PointQuantity,
+    Response,
+    SolverInput,
+    march,
+    prepare,
+)
 from simulator.interaction.vehicle_set import VehicleSet, stack_vehicles
 from simulator.measurement import (
     measured_loads_n,
@@ -62,7 +71,7 @@ from simulator.measurement import (
     vehicle_clock_ns,
     vehicle_true_time_s,
 )
-from simulator.scenario import Scenario, SensorConfig, scenario_source
+from simulator.scenario import Scenario, SensorConfig, VehicleConfig, scenario_source
 from simulator.sensors import StreamResampler, add_noise, integration_rate_hz, resample
 from simulator.streaming import LONG_PASS_S, Channel, block_steps, check_output_size
 from simulator.trains import place_vehicles
@@ -303,20 +312,22 @@ def _axle_events(scenario: Scenario, setup: PassSetup, t_start_ns: int, t_end_s:
     for ax, off in enumerate(setup.vehicles.axle_offsets_m):
         x_start = setup.x0_m - off
         for span in range(len(edges) - 1):
-            for kind, xe in (("enter", edges[span]), ("leave", edges[span + 1])):
+            ends: tuple[tuple[Literal["enter", "leave"], float], ...] = (("enter", edges[span]),
+                                                                        ("leave", edges[span + 1]))
+            for kind, xe in ends:
                 if x_start > xe or (x_start == xe and kind == "leave"):
                     continue
                 t = _time_at(xe, x_start, v, acc)
                 if t <= t_end_s:
                     events.append(AxleEvent(bridge_id=scenario.bridge.bridge_id,
                                             t_ns=t_start_ns + int(round(t * NS_PER_S)), axle=ax, span=span,
-                                            kind=kind, train_id=scenario.train_id))  # type: ignore[arg-type]
+                                            kind=kind, train_id=scenario.train_id))
     return tuple(sorted(events, key=lambda e: (e.t_ns, e.axle, e.span, e.kind == "enter")))
 
 
-def _params(cfg: object) -> dict[str, float]:
+def _params(cfg: VehicleConfig) -> dict[str, float]:
     out: dict[str, float] = {}
-    for f in dataclasses.fields(cfg):  # type: ignore[arg-type]
+    for f in dataclasses.fields(cfg):
         val = getattr(cfg, f.name)
         if isinstance(val, int | float) and not isinstance(val, bool) and f.name != "x0_m":
             out[f.name] = float(val)
@@ -366,7 +377,8 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
     block, see :mod:`simulator.streaming`); the clean record of every structural sensor, by sensor index."""
     nt = int(round(setup.t_end_s / setup.dt_s)) + 1
     dyn = [(i, s) for i, s in enumerate(scenario.sensors) if s.quantity != "temperature"]
-    points: list[BridgePoint] = [(float(s.x_m), s.quantity) for _, s in dyn  # type: ignore[misc]
+    # a bridge sensor other than a temperature one: displacement, acceleration or rotation (SensorConfig._validate)
+    points: list[BridgePoint] = [(float(s.x_m), cast(PointQuantity, s.quantity)) for _, s in dyn
                                  if s.on == "bridge" and s.x_m is not None]
     vs = setup.vehicles
     block = block_steps(n_axles=vs.axle_offsets_m.size, n_contacts=vs.contact_dofs.size,

@@ -12,9 +12,10 @@ decimal point) and is rejected at load time, naming the key.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal, NoReturn
 
 from shm.config import ConfigError, bind, load_toml, param
 from shm.timebase import iso8601_to_ns
@@ -36,9 +37,13 @@ __all__ = [
     "scenario_source",
 ]
 
+Err = Callable[[str, str], NoReturn]
+"""The checker :func:`shm.config.bind` hands to ``_validate``: reports a bad key and raises."""
+
 VehicleModel = Literal["moving_force", "sprung_mass", "quarter_car", "two_axle", "railcar_10dof"]
 BridgeQuantity = Literal["displacement", "acceleration", "rotation"]
 VehicleQuantity = Literal["displacement", "acceleration", "contact_force"]
+SensorQuantity = Literal["displacement", "acceleration", "rotation", "contact_force", "temperature"]
 VEHICLE_DOFS = ("body", "body_pitch", "bogie1", "bogie2", "bogie1_pitch", "bogie2_pitch")
 """Vehicle DOF names besides ``axle1``, ``axle2``, … (``axleK``: the K-th axle of the vehicle)."""
 
@@ -106,7 +111,7 @@ class DamageZone:
     growth_per_pass: float = param(0.0, ge=0.0, lt=1.0, doc="severity added per pass after the onset "
                                                             "(capped at 0.99)")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if self.x_end_m <= self.x_start_m:
             err("x_end_m", f"must be > x_start_m={self.x_start_m}, got {self.x_end_m}")
 
@@ -178,7 +183,7 @@ class BridgeConfig:
                       if (sev := z.severity_at(pass_index)) is not None)
         return replace(self, damage=zones)
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if not self.spans_m:
             err("spans_m", "needs at least one span")
         if len(self.spans_m) * self.elements_per_span > MAX_ELEMENTS:
@@ -229,7 +234,7 @@ class VehicleConfig:
                                       doc="distance between a bogie's axles, m")
     instrumented: bool = param(True, doc="carries sensors and appears in TrainInfo with its parameters")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         required = {
             "moving_force": (),
             "sprung_mass": ("stiffness_n_per_m",),
@@ -272,7 +277,7 @@ class TrackConfig:
                                          "the bridge end's settlement over this length (smoothstep); at piers of "
                                          "spans in series the rail blends the two bearings' settlements over it, m")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if self.profile == "iso8608" and self.track_class not in tuple("ABCDEFGH"):
             err("class", f"ISO 8608 class must be one of A–H, got {self.track_class!r}")
         if self.profile == "fra" and self.track_class not in tuple("123456"):
@@ -302,7 +307,7 @@ class SensorConfig:
 
     name: str
     on: Literal["bridge", "vehicle"]
-    quantity: Literal["displacement", "acceleration", "rotation", "contact_force", "temperature"]
+    quantity: SensorQuantity
     fs_hz: float = param(ge=MIN_FS_HZ, le=MAX_FS_HZ, doc="output sampling rate, Hz")
     x_m: float | None = param(None, ge=0.0, le=MAX_LENGTH_M, doc="bridge sensors: position from the bridge start, m")
     vehicle: int = param(0, ge=0, le=MAX_VEHICLES, doc="vehicle sensors: index in the train")
@@ -312,7 +317,7 @@ class SensorConfig:
     noise_std: float | None = param(None, ge=0.0, le=MAX_NOISE_STD,
                                     doc="noise as an absolute standard deviation, in the unit")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if not self.name or "/" in self.name or "*" in self.name:
             err("name", f"must be a non-empty name without '/' or '*', got {self.name!r}")
         if self.on == "bridge":
@@ -349,7 +354,7 @@ class PassesConfig:
                                         "(2026-12-18T06:00:00Z); omit: t = 0")
     gap_s: float = param(5.0, ge=0.0, le=MAX_GAP_S, doc="pause between the end of a pass and the start of the next, s")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if self.start is not None:
             try:
                 iso8601_to_ns(self.start)
@@ -381,7 +386,7 @@ class Scenario:
     train_id: str = param("T1", doc="train identifier used in topics", ident="id")
     name: str = param("", doc="human-readable scenario name")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if not self.vehicles and self.train is None:
             err("vehicles", "give [[vehicles]] or train = '<preset>'")
         if self.vehicles and self.train is not None:
@@ -404,7 +409,7 @@ class Scenario:
                         f"no sensor {name!r}: the scenario has {', '.join(sorted(names)) or 'none'}")
 
 
-def _rename_class(data: dict) -> dict:  # type: ignore[type-arg]
+def _rename_class(data: dict[str, Any]) -> dict[str, Any]:
     track = data.get("track")
     if isinstance(track, dict) and "class" in track:
         track = dict(track)
@@ -425,7 +430,7 @@ def _find(path: str | Path, ref: str) -> Path | None:
     return None
 
 
-def _merge_bridge_preset(data: dict, path: str | Path) -> dict:  # type: ignore[type-arg]
+def _merge_bridge_preset(data: dict[str, Any], path: str | Path) -> dict[str, Any]:
     ref = data.get("bridge_preset")
     if ref is None:
         return data

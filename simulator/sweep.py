@@ -45,7 +45,7 @@ import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Literal, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,6 +59,7 @@ __all__ = [
     "ACC_FILTER_ORDER",
     "STATIC_FILTER_ORDER",
     "SpeedPeaks",
+    "SweepOptions",
     "SweepResult",
     "edge_s",
     "en_acceleration_cutoff_hz",
@@ -87,7 +88,9 @@ def prepare_scenario(scenario: Scenario) -> Scenario:
     bridge_quantities = {s.quantity for s in sensors if s.on == "bridge"}
     names = {s.name for s in sensors}
     starts = np.concatenate([[0.0], np.cumsum(scenario.bridge.spans_m)[:-1]])
-    for quantity, tag in (("displacement", "disp"), ("acceleration", "acc")):
+    added: tuple[tuple[Literal["displacement", "acceleration"], str], ...] = (("displacement", "disp"),
+                                                                                ("acceleration", "acc"))
+    for quantity, tag in added:
         if quantity in bridge_quantities:
             continue
         for i, (x0, span) in enumerate(zip(starts, scenario.bridge.spans_m, strict=True)):
@@ -95,7 +98,7 @@ def prepare_scenario(scenario: Scenario) -> Scenario:
             while name in names:
                 name += "_"
             names.add(name)
-            sensors.append(SensorConfig(name=name, on="bridge", quantity=quantity,  # type: ignore[arg-type]
+            sensors.append(SensorConfig(name=name, on="bridge", quantity=quantity,
                                         x_m=float(x0 + 0.5 * span), fs_hz=_DEFAULT_SENSOR_FS_HZ))
     passes = dataclasses.replace(scenario.passes, count=1, speed_spread_mps=0.0, mass_spread=0.0,
                                  temperature_spread_c=0.0)
@@ -223,6 +226,15 @@ class SweepResult:
 
 
 Simulate = Callable[["Scenario"], "Bundle"]
+
+
+class SweepOptions(TypedDict, total=False):
+    """The keyword arguments of :func:`run_sweep` that :func:`run_hslm_envelope` passes on (all but ``desc``)."""
+
+    static_speed_kmh: float
+    acc_cutoff_hz: float | None | Literal["en"]
+    progress: bool
+    simulate: Simulate | None
 
 
 def _default_simulate(scenario: Scenario) -> Bundle:
@@ -399,7 +411,8 @@ def hslm_scenario(scenario: Scenario, name: str) -> Scenario:
 
 
 def run_hslm_envelope(scenario: Scenario, speeds_kmh: tuple[float, ...], *,
-                      trains: tuple[str, ...] = HSLM_TRAINS, **kwargs: object) -> dict[str, SweepResult]:
+                      trains: tuple[str, ...] = HSLM_TRAINS, **kwargs: Unpack[SweepOptions]
+                      ) -> dict[str, SweepResult]:
     """:func:`run_sweep` for each HSLM Universal Train in ``trains`` (EN 1991-2 6.4.6.1.1), keyed by name.
 
     Keyword arguments are passed on to :func:`run_sweep` (``desc`` is set to the train's name). Each train
@@ -409,5 +422,5 @@ def run_hslm_envelope(scenario: Scenario, speeds_kmh: tuple[float, ...], *,
     for name in trains:
         sc = hslm_scenario(scenario, name)
         key = name.strip().upper().removeprefix("HSLM-")
-        out[key] = run_sweep(sc, speeds_kmh, desc=f"HSLM-{key}", **kwargs)  # type: ignore[arg-type]
+        out[key] = run_sweep(sc, speeds_kmh, desc=f"HSLM-{key}", **kwargs)
     return out

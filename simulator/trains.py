@@ -20,8 +20,10 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -37,6 +39,9 @@ from simulator.scenario import (
 from simulator.vehicles.models import VehicleModel, build_vehicle
 
 __all__ = ["PlacedVehicle", "TrainPreset", "load_train", "place_vehicles", "resolve_train_path"]
+
+Err = Callable[[str, str], NoReturn]
+"""The checker :func:`shm.config.bind` hands to ``_validate``: reports a bad key and raises."""
 
 
 @dataclass(frozen=True)
@@ -55,7 +60,7 @@ class TrainPreset:
                                              doc="vertical coupler between consecutive bodies, N/m")
     coupler_damping_ns_per_m: float = param(0.0, ge=0.0, le=MAX_DAMPING_NS_PER_M, doc="coupler damping, N·s/m")
 
-    def _validate(self, err) -> None:  # type: ignore[no-untyped-def]
+    def _validate(self, err: Err) -> None:
         if (self.hslm is None) == (not self.vehicles):
             err("vehicles", "give either [[vehicles]] or hslm = 'A1'…'A10'")
         n_gaps = len(self.vehicles) * self.repeat - 1

@@ -39,6 +39,7 @@ from simulator.scenario import (
     PassesConfig,
     Scenario,
     SensorConfig,
+    SensorQuantity,
     SolverConfig,
     TrackConfig,
     VehicleConfig,
@@ -117,7 +118,8 @@ def twin_scenario(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[Sensor
     x_lead = -(before_m + train_len + 2.0)
     vehicles = tuple(_vehicle_config(v, x_lead - off, k) for k, (v, off) in enumerate(zip(train.vehicles, offsets,
                                                                                           strict=True)))
-    scfg = tuple(SensorConfig(name=s.name, on="vehicle", quantity=s.quantity,  # type: ignore[arg-type]
+    # SensorInfo.quantity is a plain str: passed on as given
+    scfg = tuple(SensorConfig(name=s.name, on="vehicle", quantity=cast(SensorQuantity, s.quantity),
                               fs_hz=float(s.fs_hz), vehicle=int(s.vehicle or 0), dof=s.dof) for s in sensors)
     return Scenario(bridge=bcfg, motion=MotionConfig(speed_mps=float(speed_mps)), vehicles=vehicles,
                     track=TrackConfig(profile="smooth", approach_m=-x_lead, exit_m=20.0),
@@ -355,7 +357,10 @@ def template_bank(bridge: BridgeInfo, train: TrainInfo, sensors: Sequence[str], 
         templates: list[list[NDArray[np.float64]]] = []
         nuisance: list[list[NDArray[np.float64]]] = []
         for k, f in enumerate(stiffness_factors):
-            t_f, n_f = _bank_at(speeds, z, severity, lambda v, f=f: scenario(float(v), factor * f), run)  # type: ignore[misc]
+            def at_speed(v: float, f: float = f) -> Scenario:  # this loop's f, bound now
+                return scenario(float(v), factor * f)
+
+            t_f, n_f = _bank_at(speeds, z, severity, at_speed, run)
             templates = t_f if k == 0 else [a + b for a, b in zip(templates, t_f, strict=True)]
             nuisance = nuisance or n_f
         z = np.tile(z, (len(stiffness_factors), 1))

@@ -26,7 +26,7 @@ from shm.cli import CommandError, Subparsers
 if TYPE_CHECKING:
     import pandas as pd
 
-    from simulator.detectability import GroupLimit, Sensitivities
+    from simulator.detectability import GroupLimit, Nuisance, Sensitivities
     from simulator.scenario import DamageZone
 
 __all__ = ["limits_table", "parse_damage", "parse_nuisances", "parse_passes_pooled", "register"]
@@ -87,7 +87,7 @@ def parse_passes_pooled(text: str) -> tuple[int, ...]:
     return tuple(sorted(set(out)))
 
 
-def parse_nuisances(text: str) -> tuple[str, ...]:
+def parse_nuisances(text: str) -> tuple[Nuisance, ...]:
     """``all``, ``none`` or a comma list of speed, mass, temperature, gain."""
     from simulator.detectability import NUISANCES
 
@@ -190,7 +190,7 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     if out is not None and not out.parent.is_dir():
         raise CommandError(f"--out {args.out}: folder {out.parent} does not exist")
-    sens = sensitivities(scenario, zone, sensors=names, nuisances=nuisances,  # type: ignore[arg-type]
+    sens = sensitivities(scenario, zone, sensors=names, nuisances=nuisances,
                          gain_spread=args.gain_spread)
     table = limits_table(sens, limits(sens, order=args.order), passes_pooled=pooled)
     op = sens.nominal

@@ -25,6 +25,7 @@ from shm.cli import CommandError, Subparsers
 if TYPE_CHECKING:
     import pandas as pd
 
+    from simulator.eurocode import TrackKind
     from simulator.scenario import Scenario
     from simulator.sweep import SweepResult
 
@@ -102,7 +103,7 @@ def parse_speeds_kmh(text: str) -> tuple[float, ...]:
     return tuple(speeds)
 
 
-def sweep_table(result: SweepResult, *, track: str = "ballasted") -> pd.DataFrame:
+def sweep_table(result: SweepResult, *, track: TrackKind = "ballasted") -> pd.DataFrame:
     """One row per speed.
 
     Columns: ``speed_kmh``, ``speed_mps``, ``peak_acc_mps2`` and ``peak_acc_sensor`` (largest over the
@@ -123,7 +124,7 @@ def sweep_table(result: SweepResult, *, track: str = "ballasted") -> pd.DataFram
         row: dict[str, Any] = {"speed_kmh": v, "speed_mps": v / _KMH_PER_MPS}
         if pk.acceleration_mps2:
             name = max(pk.acceleration_mps2, key=lambda k: pk.acceleration_mps2[k])
-            check = deck_acceleration_check(pk.acceleration_mps2[name], track=track)  # type: ignore[arg-type]
+            check = deck_acceleration_check(pk.acceleration_mps2[name], track=track)
             row.update(peak_acc_mps2=check.peak_mps2, peak_acc_sensor=name, acc_limit_mps2=check.limit_mps2,
                        acc_ok=check.ok)
         if pk.displacement_m:
@@ -145,7 +146,7 @@ def sweep_table(result: SweepResult, *, track: str = "ballasted") -> pd.DataFram
     return pd.DataFrame(rows)
 
 
-def envelope_table(results: dict[str, SweepResult], *, track: str = "ballasted") -> pd.DataFrame:
+def envelope_table(results: dict[str, SweepResult], *, track: TrackKind = "ballasted") -> pd.DataFrame:
     """The envelope over several trains' sweeps (same speeds), one row per speed.
 
     Columns: ``speed_kmh``, ``speed_mps``, ``peak_acc_mps2`` / ``peak_acc_train``, ``acc_limit_mps2``,
@@ -174,7 +175,7 @@ def envelope_table(results: dict[str, SweepResult], *, track: str = "ballasted")
         env[column] = per.max(axis=1)
         env[f"{label}_train"] = per.idxmax(axis=1)
         if out == "acc":
-            checks = [deck_acceleration_check(a, track=track) for a in env[column]]  # type: ignore[arg-type]
+            checks = [deck_acceleration_check(a, track=track) for a in env[column]]
             env["acc_limit_mps2"] = [c.limit_mps2 for c in checks]
             env["acc_ok"] = [c.ok for c in checks]
         for name in per:

@@ -21,7 +21,7 @@ __all__ = ["beam_rows"]
 
 
 @njit(cache=True)
-def _transition(xv, length, ell, dofs, want, idx, v0, v1, v2, i):  # type: ignore[no-untyped-def]
+def _transition(xv, length, ell, dofs, want, idx, v0, v1, v2, i):
     """Row of the rail just outside the bridge: the end node's w times a smoothstep that falls to 0 at distance
     ``ell`` (only when the end node has a w DOF, i.e. sits on a spring). Returns False when it does not apply."""
     if ell <= 0.0:
@@ -56,7 +56,7 @@ def _transition(xv, length, ell, dofs, want, idx, v0, v1, v2, i):  # type: ignor
 
 
 @njit(cache=True)
-def _pier(xv, px, pd1, pd2, pl1, pl2, want, idx, v0, v1, v2, i):  # type: ignore[no-untyped-def]
+def _pier(xv, px, pd1, pd2, pl1, pl2, want, idx, v0, v1, v2, i):
     """Blend the two bearings' settlements next to a pier of spans in series: on the side of bearing ``a`` the rail
     is ``w_beam(x) + ½ s (w_b − w_a)`` with the smoothstep s = 1 at the pier, 0 at ``pl`` away (fifth column)."""
     for q in range(px.shape[0]):
@@ -92,7 +92,7 @@ def _pier(xv, px, pd1, pd2, pl1, pl2, want, idx, v0, v1, v2, i):  # type: ignore
 
 
 @njit(cache=True)
-def _fill(x, x0, lg, dofs, length, want, idx, v0, v1, v2, ell, px, pd1, pd2, pl1, pl2):  # type: ignore[no-untyped-def]
+def _fill(x, x0, lg, dofs, length, want, idx, v0, v1, v2, ell, px, pd1, pd2, pl1, pl2):
     ne = x0.shape[0]
     wide = idx.shape[1] > 4
     for i in range(x.shape[0]):

@@ -83,7 +83,7 @@ def march_fe(ops: FEOperators, veh: VehicleOperators, rows: StepRows, points: FE
     Returns the bridge outputs at ``points``, the vehicle displacements and accelerations, the contact forces and
     the energy (zeros unless ``scheme.energy``) at every step (:data:`KernelOutput`).
     """
-    return _march_fe(  # type: ignore[no-any-return]
+    return _march_fe(
         Mb=ops.M_band, Kb=ops.K_band, rows_f=ops.rows_fwd, pairs_f=ops.pairs_fwd, rows_b=ops.rows_bwd,
         pairs_b=ops.pairs_bwd, G=ops.G, glo=ops.g_lo, ghi=ops.g_hi, a_r=ops.rayleigh_a, b_r=ops.rayleigh_b,
         Mv=veh.M, Cv=veh.C, Kv=veh.K, Hv=veh.H, gv=veh.g, cdof=veh.contact_dofs,
@@ -100,7 +100,7 @@ def march_modal(ops: ModalOperators, veh: VehicleOperators, rows: StepRows, poin
 
     Returns the same outputs as :func:`march_fe`.
     """
-    return _march_modal(  # type: ignore[no-any-return]
+    return _march_modal(
         Phi=ops.Phi, om2=ops.om2, cm=ops.cm,
         Mv=veh.M, Cv=veh.C, Kv=veh.K, Hv=veh.H, gv=veh.g, cdof=veh.contact_dofs,
         cidx=rows.cidx, cval=rows.cval, cval1=rows.cval1, cval2=rows.cval2, h=rows.h, hd=rows.hd, hdd=rows.hdd,
@@ -111,7 +111,7 @@ def march_modal(ops: ModalOperators, veh: VehicleOperators, rows: StepRows, poin
 
 
 @njit(cache=True, fastmath=True)
-def _coeffs(dt, beta, gamma):  # type: ignore[no-untyped-def]
+def _coeffs(dt, beta, gamma):
     c0 = 1.0 / (beta * dt * dt)
     c1 = gamma / (beta * dt)
     c2 = 1.0 / (beta * dt)
@@ -122,7 +122,7 @@ def _coeffs(dt, beta, gamma):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _band_mv2(A, x, B, y, out, p):  # type: ignore[no-untyped-def]
+def _band_mv2(A, x, B, y, out, p):
     """out = A x + B y for diagonal-major band storage ``A[k, i] = A_full[i, i + k − p]`` (shape (2p+1, n)).
 
     Looping diagonal by diagonal keeps the inner loop contiguous, so it vectorises.
@@ -145,14 +145,14 @@ def _band_mv2(A, x, B, y, out, p):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _axpy(y, alpha, x):  # type: ignore[no-untyped-def]
+def _axpy(y, alpha, x):
     """y += alpha x on 1-D views (vectorises)."""
     for i in range(y.shape[0]):
         y[i] += alpha * x[i]
 
 
 @njit(cache=True, fastmath=True)
-def _dot3(r, a, b, c):  # type: ignore[no-untyped-def]
+def _dot3(r, a, b, c):
     """(r·a, r·b, r·c) in one pass over r."""
     sa = 0.0
     sb = 0.0
@@ -165,7 +165,7 @@ def _dot3(r, a, b, c):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _dot(x, y):  # type: ignore[no-untyped-def]
+def _dot(x, y):
     s = 0.0
     for i in range(x.shape[0]):
         s += x[i] * y[i]
@@ -173,7 +173,7 @@ def _dot(x, y):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _sweep_pairs(rows, pairs, b, x, reverse):  # type: ignore[no-untyped-def]
+def _sweep_pairs(rows, pairs, b, x, reverse):
     """One triangular sweep two rows at a time (see :mod:`simulator.fem.banded`); ``reverse`` reads the rows
     from the last one (backward sweep); ``b`` and ``x`` may be the same array."""
     n = b.shape[0]
@@ -213,7 +213,7 @@ def _sweep_pairs(rows, pairs, b, x, reverse):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _solve_spd(S, r, nc):  # type: ignore[no-untyped-def]
+def _solve_spd(S, r, nc):
     """In-place Cholesky solve of the small symmetric positive definite system S x = r (x overwrites r)."""
     for j in range(nc):
         s = S[j, j]
@@ -239,7 +239,7 @@ def _solve_spd(S, r, nc):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _vehicle_pre(Mv, Cv, Kv, Hv, gv, c0, c1, c2, c3, c4, c5, alpha):  # type: ignore[no-untyped-def]
+def _vehicle_pre(Mv, Cv, Kv, Hv, gv, c0, c1, c2, c3, c4, c5, alpha):
     """Step operators of the vehicles: ``y_v = K̂_v⁻¹ R_v = B_q q + B_v q̇ + B_a q̈ + K̂_v⁻¹ g − α K̂_v⁻¹ Bᵀ λ_n``."""
     m = gv.shape[0]
     Aq = c0 * Mv + (1.0 + alpha) * c1 * Cv + alpha * Kv
@@ -262,7 +262,7 @@ def _vehicle_pre(Mv, Cv, Kv, Hv, gv, c0, c1, c2, c3, c4, c5, alpha):  # type: ig
 
 
 @njit(cache=True, fastmath=True)
-def _vehicle_rhs(Bq, Bv, Ba, hg, Hv, q, qd, qdd, lam, cdof, alpha, yv):  # type: ignore[no-untyped-def]
+def _vehicle_rhs(Bq, Bv, Ba, hg, Hv, q, qd, qdd, lam, cdof, alpha, yv):
     m = q.shape[0]
     for i in range(m):
         yv[i] = hg[i] + _dot(Bq[i], q) + _dot(Bv[i], qd) + _dot(Ba[i], qdd)
@@ -274,7 +274,7 @@ def _vehicle_rhs(Bq, Bv, Ba, hg, Hv, q, qd, qdd, lam, cdof, alpha, yv):  # type:
 
 
 @njit(cache=True, fastmath=True)
-def _newmark_update(x_new, x, xd, xdd, c0, c1, c2, c3, c4, c5):  # type: ignore[no-untyped-def]
+def _newmark_update(x_new, x, xd, xdd, c0, c1, c2, c3, c4, c5):
     for i in range(x.shape[0]):
         du = x_new[i] - x[i]
         a_new = c0 * du - c2 * xd[i] - c3 * xdd[i]
@@ -285,7 +285,7 @@ def _newmark_update(x_new, x, xd, xdd, c0, c1, c2, c3, c4, c5):  # type: ignore[
 
 
 @njit(cache=True, fastmath=True)
-def _vehicle_energy(Mv, Kv, gv, q, qd):  # type: ignore[no-untyped-def]
+def _vehicle_energy(Mv, Kv, gv, q, qd):
     m = q.shape[0]
     e = 0.0
     for i in range(m):
@@ -296,7 +296,7 @@ def _vehicle_energy(Mv, Kv, gv, q, qd):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=True)
-def _march_fe(Mb, Kb, rows_f, pairs_f, rows_b, pairs_b, G, glo, ghi, a_r, b_r,  # type: ignore[no-untyped-def]
+def _march_fe(Mb, Kb, rows_f, pairs_f, rows_b, pairs_b, G, glo, ghi, a_r, b_r,
              Mv, Cv, Kv, Hv, gv, cdof, cidx, cval, cval1, cval2, h, hd, hdd,
              xd, xdd, fidx, fval, P, sidx, sval, skind, u, v, a, q, qd, qdd, lam, dt, beta, gamma, alpha,
              want_energy):
@@ -428,7 +428,7 @@ def _march_fe(Mb, Kb, rows_f, pairs_f, rows_b, pairs_b, G, glo, ghi, a_r, b_r,  
 
 
 @njit(cache=True, fastmath=True)
-def _march_modal(Phi, om2, cm, Mv, Cv, Kv, Hv, gv, cdof, cidx, cval, cval1, cval2, h, hd, hdd,  # type: ignore[no-untyped-def]
+def _march_modal(Phi, om2, cm, Mv, Cv, Kv, Hv, gv, cdof, cidx, cval, cval1, cval2, h, hd, hdd,
                 xd, xdd, fidx, fval, P, srow, skind, eta, etad, etadd, q, qd, qdd, lam, dt, beta, gamma, alpha,
                 want_energy):
     """Modal bridge ``u = Φ η`` with modal stiffness ``om2 = ω²`` and damping ``cm = 2ζω``.

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import lru_cache
-from typing import Literal
+from typing import Literal, TypeVar
 
 import numpy as np
 import scipy.linalg as sla
@@ -53,6 +53,9 @@ __all__ = ["BridgePoint", "Formulation", "MarchState", "Marcher", "Response", "S
 Formulation = Literal["fe", "modal"]
 PointQuantity = Literal["displacement", "velocity", "acceleration", "rotation"]
 BridgePoint = tuple[float, PointQuantity]
+_Field = TypeVar("_Field", NDArray[np.float64] | None, NDArray[np.float64] | float | None,
+                 NDArray[np.float64] | float)
+"""The types of the per-step fields of :class:`SolverInput` (an array, or a constant or ``None``)."""
 
 _KIND = {"displacement": (0, 0), "velocity": (1, 0), "acceleration": (2, 0), "rotation": (0, 1)}
 
@@ -376,13 +379,13 @@ def _step_rows(mr: Marcher, inp: SolverInput) -> StepRows:
 
 def _first(inp: SolverInput) -> SolverInput:
     """The first step of ``inp``."""
-    def head(a: NDArray | float | None) -> NDArray | float | None:
+    def head(a: _Field) -> _Field:
         return a[:1] if isinstance(a, np.ndarray) and a.ndim else a
 
     return SolverInput(x_lead_m=np.asarray(inp.x_lead_m, dtype=float)[:1], dt_s=inp.dt_s,
-                       track_z_m=head(inp.track_z_m), track_slope=head(inp.track_slope),  # type: ignore[arg-type]
-                       track_curvature_1_m=head(inp.track_curvature_1_m),  # type: ignore[arg-type]
-                       speed_mps=head(inp.speed_mps), acceleration_mps2=head(inp.acceleration_mps2),  # type: ignore[arg-type]
+                       track_z_m=head(inp.track_z_m), track_slope=head(inp.track_slope),
+                       track_curvature_1_m=head(inp.track_curvature_1_m),
+                       speed_mps=head(inp.speed_mps), acceleration_mps2=head(inp.acceleration_mps2),
                        abutment_transition_m=inp.abutment_transition_m)
 
 
