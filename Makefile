@@ -23,8 +23,12 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
+# Two workers on the 2-core machine, each file (or group of files sharing a session fixture) on one
+# worker; then the tests marked `serial` alone (timing tolerances, the fixed ports of docs/usage.md).
+# One BLAS thread per process: two workers with a thread per core each would thrash.
 unit: $(STAMP)
-	$(BIN)/python -m pytest -q
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup -m "not serial"
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -m serial
 
 # promtool (Debian's prometheus package) checks the exported alert rules in the tests.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)

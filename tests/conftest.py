@@ -29,3 +29,16 @@ def shm_exe() -> list[str]:
 def _quiet_matplotlib(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MPLBACKEND", "Agg")
     os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+#: Files that share a session-scoped fixture run on one worker of ``pytest -n`` (else each worker
+#: would build the fixture again).
+_SHARED = {"test_monitor_live.py": "demo_day", "test_analyze_batch.py": "demo_day"}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under pytest-xdist's ``--dist loadgroup``: one group per file (module fixtures are built once),
+    files sharing a session fixture in one group."""
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group(_SHARED.get(name, str(item.path))))

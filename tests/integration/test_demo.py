@@ -19,7 +19,7 @@ import pytest
 
 from shm.io.mcap_read import McapReader
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.serial]  # the guide listens on its fixed ports
 
 
 def _demo(usage_guide) -> tuple[str, Path]:  # type: ignore[no-untyped-def]

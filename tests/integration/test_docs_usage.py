@@ -14,7 +14,7 @@ import pytest
 
 from pipelines.plots import PLOT_NAMES
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.serial]  # the guide listens on its fixed ports
 
 
 def test_every_command_of_the_guide_prints_what_the_guide_shows(usage_guide) -> None:  # type: ignore[no-untyped-def]

@@ -42,6 +42,7 @@ def _record_replay(tmp_path: Path, src: Path, *replay_args: str) -> tuple[Path, 
     return out, json.loads(stats.read_text())
 
 
+@pytest.mark.serial  # millisecond timing tolerances: not beside other tests
 def test_replay_then_record_reproduces_bytes_and_timing(tmp_path: Path) -> None:
     src = tmp_path / "in.mcap"
     write_bundles(src, sine_passes(2, gap_s=1.0, duration_s=1.5), site="demo", block_s=0.05)
