@@ -90,5 +90,7 @@ def test_shipped_alarm_files_name_only_what_the_default_pipeline_produces() -> N
     for name in ("default.toml", "drive_by.toml", "strict.toml"):
         path = root / "configs" / "alarms" / name
         check_rules(load_alarm_config(path), cfg, file=str(path))
-    rules = {r.name for r in load_alarm_config(root / "configs" / "alarms" / "drive_by.toml").rules}
+    rules = {r.name for r in load_alarm_config(root / "configs" / "alarms" / "default.toml").rules}
     assert {"twin_damage", "twin_fleet", "if_damage", "cadr_damage"} <= rules
+    drive_by = load_alarm_config(root / "configs" / "alarms" / "drive_by.toml").rules
+    assert {r.method for r in drive_by} == {"twin"}  # train-mounted sensors only
