@@ -14,6 +14,10 @@ Conventions
   (``leave``) during the pass, in time order.
 - Temperature sensors (``quantity = "temperature"``, bridge): the pass temperature that sets E, in °C, held
   over the pass at the sensor's rate, plus its ``noise_std``.
+- Coupling (``solver.coupling``): ``"direct"`` (default) or ``"iterative"``; the iterative one notes its
+  iterations per step (max and mean over the pass) in every structural record's history and fails the pass with
+  :class:`~simulator.interaction.solve.CouplingNotConverged` (file, pass, time, residual) at a step that does not
+  converge.
 - Measurement errors (``[measurement]``, off by default) are applied as :mod:`simulator.measurement`
   defines them; damage zones with ``onset_pass``/``growth_per_pass`` follow
   :meth:`simulator.scenario.BridgeConfig.at_pass`.
@@ -52,6 +56,7 @@ from simulator.checks import check_finite_output, likely_key, vehicle_sensor_tar
 from simulator.integrators import hht, newmark
 from simulator.interaction.solve import (
     BridgePoint,
+    CouplingNotConverged,
     Formulation,
     MarchState,
     PointQuantity,
@@ -372,9 +377,11 @@ def _measured(y: np.ndarray, clean: np.ndarray, *, gain: float, offset: float, d
 
 
 def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pass_index: int, progress: bool
-           ) -> dict[int, np.ndarray]:
+           ) -> tuple[dict[int, np.ndarray], str]:
     """March the pass in blocks and resample every block to the sensors' rates on the fly (memory bounded by a
-    block, see :mod:`simulator.streaming`); the clean record of every structural sensor, by sensor index."""
+    block, see :mod:`simulator.streaming`); the clean record of every structural sensor, by sensor index, and the
+    coupling's note for the records' history (empty for the direct coupling; the iterative one's iterations per
+    step, max and mean over the pass)."""
     nt = int(round(setup.t_end_s / setup.dt_s)) + 1
     dyn = [(i, s) for i, s in enumerate(scenario.sensors) if s.quantity != "temperature"]
     # a bridge sensor other than a temperature one: displacement, acceleration or rotation (SensorConfig._validate)
@@ -383,10 +390,12 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
     vs = setup.vehicles
     block = block_steps(n_axles=vs.axle_offsets_m.size, n_contacts=vs.contact_dofs.size,
                         n_outputs=len(points) + 2 * vs.n_dof + vs.axle_offsets_m.size)
-    integ = newmark() if scenario.solver.method == "newmark" else hht(scenario.solver.hht_alpha)
+    sol = scenario.solver
+    integ = newmark() if sol.method == "newmark" else hht(sol.hht_alpha)
     mr = prepare(setup.bridge, vs, dt_s=setup.dt_s, points=tuple(points), formulation=formulation,
                  n_modes=scenario.bridge.modes, integrator=integ,
-                 abutment_transition_m=scenario.track.abutment_transition_m)
+                 abutment_transition_m=scenario.track.abutment_transition_m, coupling=sol.coupling,
+                 iteration_tol=sol.iteration_tol, max_iterations=sol.max_iterations)
     prof = _profile(scenario, setup, nt, block)
     skew = scenario.measurement.sensors.clock_skew_ppm
     fs_int = 1.0 / setup.dt_s
@@ -400,6 +409,7 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
     acc = scenario.motion.acceleration_mps2
     state: MarchState | None = None
     lowest = (0.0, 0.0, 0)
+    it_max, it_sum, it_steps = 0, 0, 0
     try:
         for a in range(0, nt, block):
             t = np.arange(a, min(nt, a + block)) * setup.dt_s
@@ -408,7 +418,18 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
             inp = SolverInput(x_lead_m=x_lead, dt_s=setup.dt_s, track_z_m=z, track_slope=zs, track_curvature_1_m=zc,
                               speed_mps=speed, acceleration_mps2=np.where(speed > 0, acc, 0.0),
                               abutment_transition_m=scenario.track.abutment_transition_m)
-            resp, state = march(mr, inp, state)  # state None: the static start at the first step
+            try:
+                resp, state = march(mr, inp, state)  # state None: the static start at the first step
+            except CouplingNotConverged as exc:
+                raise CouplingNotConverged(step=exc.step, t_s=exc.t_s, residual=exc.residual,
+                                           iterations=exc.iterations, tol=exc.tol,
+                                           context=f"{scenario_source(scenario)}: pass {pass_index}: solver."
+                                                   "coupling = 'iterative'") from None
+            if sol.coupling == "iterative":
+                stepped = resp.iterations[resp.iterations > 0]  # the pass's first sample is not stepped
+                it_max = max(it_max, int(stepped.max(initial=0)))
+                it_sum += int(stepped.sum())
+                it_steps += stepped.size
             lowest = _lowest_contact(resp, lowest)
             ib = 0
             for i, s in dyn:
@@ -423,12 +444,14 @@ def _march(scenario: Scenario, setup: PassSetup, *, formulation: Formulation, pa
         if bar is not None:
             bar.close()
     _warn_lift_off(lowest, scenario, pass_index)
+    note = (f", coupling iterative (tol {sol.iteration_tol:g}; iterations per step: max {it_max}, mean "
+            f"{it_sum / max(it_steps, 1):.3g})" if sol.coupling == "iterative" else "")
     return {i: resample(_stretch(c.raw(), setup.dt_s, skew), fs_in_hz=fs_int, fs_out_hz=scenario.sensors[i].fs_hz)
-            if c.keep_raw else c.clean() for i, c in channels.items()}
+            if c.keep_raw else c.clean() for i, c in channels.items()}, note
 
 
 def _records(scenario: Scenario, setup: PassSetup, signals: dict[int, np.ndarray], *, pass_index: int,
-             t_start_ns: int, t_vehicle_ns: int, run_start_ns: int, formulation: str
+             t_start_ns: int, t_vehicle_ns: int, run_start_ns: int, formulation: str, coupling_note: str = ""
              ) -> tuple[dict[str, Record], list[SensorInfo], list[SensorInfo]]:
     """One record per sensor (``signals``: the clean resampled ones, then noise and sensor errors), and the
     bridge and vehicle SensorInfos."""
@@ -445,7 +468,7 @@ def _records(scenario: Scenario, setup: PassSetup, signals: dict[int, np.ndarray
             history = "simulated: bridge temperature of the pass"
         else:
             clean = signals[i]
-            history = f"simulated: {formulation}, dt={setup.dt_s:.6g} s"
+            history = f"simulated: {formulation}, dt={setup.dt_s:.6g} s{coupling_note}"
         y = add_noise(clean, rng=np.random.default_rng([scenario.passes.seed, pass_index, i]), snr_db=s.snr_db,
                       noise_std=s.noise_std)
         y = _measured(y, clean, gain=float(gains[i]), offset=err.offset.get(s.name, 0.0),
@@ -537,11 +560,12 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
     setup = prepare_pass(scenario, pass_index)
     check_output_size(scenario, t_end_s=setup.t_end_s, dt_s=setup.dt_s, pass_index=pass_index)
     formulation: Formulation = "modal" if scenario.bridge.modes is not None else "fe"
-    signals = _march(scenario, setup, formulation=formulation, pass_index=pass_index, progress=progress)
+    signals, note = _march(scenario, setup, formulation=formulation, pass_index=pass_index, progress=progress)
     skew = scenario.measurement.sensors.clock_skew_ppm
     t_vehicle = vehicle_clock_ns(t_start_ns, ref_ns=run_start, skew_ppm=skew) if skew else t_start_ns
     records, b_sensors, v_sensors = _records(scenario, setup, signals, pass_index=pass_index, t_start_ns=t_start_ns,
-                                             t_vehicle_ns=t_vehicle, run_start_ns=run_start, formulation=formulation)
+                                             t_vehicle_ns=t_vehicle, run_start_ns=run_start, formulation=formulation,
+                                             coupling_note=note)
     odo = _odometry(scenario, setup, pass_index=pass_index, t_vehicle_ns=t_vehicle)
     check_finite_output(records, scenario, pass_index=pass_index, file=scenario_source(scenario), odometry=odo)
     events = _axle_events(scenario, setup, t_start_ns, setup.t_end_s)

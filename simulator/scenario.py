@@ -86,6 +86,11 @@ MIN_TEMPERATURE_C, MAX_TEMPERATURE_C = -80.0, 100.0
 MAX_TEMPERATURE_COEFFICIENT_PER_C = 0.1
 """Relative change of E per °C (concrete: about -0.003)."""
 MIN_DT_S, MAX_DT_S = 1e-7, 1.0
+MIN_ITERATION_TOL, MAX_ITERATION_TOL = 1e-13, 1e-2
+"""Iterative coupling: round-off of the contact forces (the wheelsets' c0 m q cancels to the axle load) stalls
+the iteration near 1e-12 relative for stiff wheelsets at small steps; 1e-2 is already a loose coupling."""
+MAX_ITERATIONS = 10_000
+"""Iterative coupling: iterations of a step (a converging step takes a few)."""
 MAX_DURATION_S = 86_400.0
 """One pass (solver.t_end_s, free_vibration_s): a day."""
 MIN_FS_HZ, MAX_FS_HZ = 1e-3, 1e5
@@ -299,6 +304,13 @@ class SolverConfig:
                                     doc="free vibration window after the last axle leaves, s")
     method: Literal["newmark", "hht"] = param("newmark")
     hht_alpha: float = param(-0.05, ge=-1.0 / 3.0, le=0.0, doc="HHT-α parameter in [-1/3, 0]")
+    coupling: Literal["direct", "iterative"] = param(
+        "direct", doc="wheel–rail coupling: direct (Lagrange multipliers, exact every step) or iterative (bridge "
+                      "and vehicles solved apart, iterated on the contact forces)")
+    iteration_tol: float = param(1e-10, ge=MIN_ITERATION_TOL, le=MAX_ITERATION_TOL,
+                                 doc="iterative coupling: relative change of the contact forces that ends a step")
+    max_iterations: int = param(50, ge=1, le=MAX_ITERATIONS,
+                                doc="iterative coupling: most iterations of a step before the pass fails")
 
 
 @dataclass(frozen=True)

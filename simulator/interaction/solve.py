@@ -10,11 +10,21 @@ Two formulations of the same equations (see :mod:`simulator.interaction.kernel`)
 The vehicles start in static equilibrium on the deflected bridge and the track (a sparse saddle-point
 solve of the static equations with the same constraint), so no artificial transient is started by the
 first step.
+
+Two couplings of the bridge and the vehicles at every step:
+
+``"direct"``     the constraint enforced exactly by Lagrange multipliers through a Schur complement on the
+                 contact forces (:mod:`simulator.interaction.kernel`, Neves, Azevedo & Calçada 2012).
+``"iterative"``  bridge and vehicles solved apart and iterated on the contact forces to a tolerance
+                 (:mod:`simulator.interaction.iterative`, the iterative method of Calçada 1995 in Jorge et al.
+                 2014); a step that does not converge raises :class:`CouplingNotConverged`.
+
+Both start from the same static equilibrium.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Literal, TypeVar
 
@@ -29,6 +39,14 @@ from simulator.fem.assembly import BANDWIDTH, to_band
 from simulator.fem.banded import pair_sweeps
 from simulator.fem.modal import modes as compute_modes
 from simulator.integrators import Integrator, newmark
+from simulator.interaction.iterative import (
+    CouplingNotConverged,
+    IterativeOperators,
+    IterativeOutput,
+    iterative_operators,
+    march_fe_iterative,
+    march_modal_iterative,
+)
 from simulator.interaction.kernel import march_fe, march_modal
 from simulator.interaction.operands import (
     BridgeOperators,
@@ -47,10 +65,16 @@ from simulator.interaction.operands import (
 )
 from simulator.interaction.vehicle_set import VehicleSet
 
-__all__ = ["BridgePoint", "Formulation", "MarchState", "Marcher", "Response", "SolverInput", "initial_state", "march",
-           "prepare", "solve"]
+__all__ = ["BridgePoint", "Coupling", "CouplingNotConverged", "Formulation", "MarchState", "Marcher", "Response",
+           "SolverInput", "initial_state", "march", "prepare", "solve"]
 
 Formulation = Literal["fe", "modal"]
+Coupling = Literal["direct", "iterative"]
+COUPLINGS: tuple[Coupling, ...] = ("direct", "iterative")
+ITERATION_TOL = 1e-10
+"""Default relative change of the contact forces that ends a step of the iterative coupling."""
+MAX_ITERATIONS = 50
+"""Default most bridge–vehicle solves of a step of the iterative coupling."""
 PointQuantity = Literal["displacement", "velocity", "acceleration", "rotation"]
 BridgePoint = tuple[float, PointQuantity]
 _Field = TypeVar("_Field", NDArray[np.float64] | None, NDArray[np.float64] | float | None,
@@ -108,6 +132,9 @@ class Response:
         Position of every axle from the bridge start, shape (nt, n_axles), m.
     energy_j
         Mechanical energy (bridge + vehicles, gravity potential included) when asked for, else zeros.
+    iterations
+        Bridge–vehicle solves of every step, shape (nt,), int64: the iterative coupling's count (0 for the first
+        sample of a pass, which is not stepped); zeros for the direct coupling.
     """
 
     t_s: NDArray[np.float64]
@@ -117,6 +144,7 @@ class Response:
     contact_force_n: NDArray[np.float64]
     axle_x_m: NDArray[np.float64]
     energy_j: NDArray[np.float64]
+    iterations: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 @lru_cache(maxsize=16)
@@ -250,7 +278,9 @@ class Marcher:
     and its non-zero column ranges; for ``"modal"``, ``Φ``, ``ω²`` and the modal damping. ``point_rows`` holds
     the output rows of ``points`` (FE interpolation rows, or their projection on the modes) and their kinds.
     ``scheme`` holds the time step, the integrator's parameters and the energy flag. All are the kernels' named
-    inputs (:mod:`simulator.interaction.operands`), checked once here.
+    inputs (:mod:`simulator.interaction.operands`), checked once here. ``coupling`` selects the direct or the
+    iterative kernels; ``iterative_ops`` (the vehicles split at the contacts), ``iteration_tol`` and
+    ``max_iterations`` serve the iterative ones.
     """
 
     bridge: Bridge
@@ -264,6 +294,10 @@ class Marcher:
     bridge_ops: BridgeOperators
     point_rows: Points
     scheme: Scheme
+    coupling: Coupling = "direct"
+    iterative_ops: IterativeOperators | None = None
+    iteration_tol: float = ITERATION_TOL
+    max_iterations: int = MAX_ITERATIONS
 
 
 @dataclass(frozen=True)
@@ -305,12 +339,21 @@ def prepare(
     integrator: Integrator | None = None,
     energy: bool = False,
     abutment_transition_m: float = 0.0,
+    coupling: Coupling = "direct",
+    iteration_tol: float = ITERATION_TOL,
+    max_iterations: int = MAX_ITERATIONS,
 ) -> Marcher:
     """Operators for marching ``vehicles`` over ``bridge`` in blocks (:func:`initial_state`, :func:`march`).
 
     Parameters as in :func:`solve`; ``dt_s`` is the integration step, s, and ``abutment_transition_m`` the
     rail transition beyond an abutment on a spring (:attr:`SolverInput.abutment_transition_m`).
     """
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling={coupling!r} must be 'direct' or 'iterative'")
+    if not 0.0 < iteration_tol < 1.0:
+        raise ValueError(f"iteration_tol={iteration_tol} must lie in (0, 1)")
+    if max_iterations < 1:
+        raise ValueError(f"max_iterations={max_iterations} must be >= 1")
     integ = integrator or newmark()
     c0, c1 = integ.c0(dt_s), integ.c1(dt_s)
     Kv_hat = c0 * vehicles.M + (1 + integ.alpha) * (c1 * vehicles.C + vehicles.K)
@@ -347,9 +390,11 @@ def prepare(
     if isinstance(bops, ModalOperators):
         check_bridge(bops, scheme)  # FEOperators: checked once in the cached _fe_operators
     check_fixed(bops, vops, rows, scheme)
+    it_ops = iterative_operators(vops, scheme) if coupling == "iterative" else None
     return Marcher(bridge=bridge, vehicles=vehicles, formulation=formulation, integrator=integ, dt_s=float(dt_s),
                    energy=energy, abutment_transition_m=abutment_transition_m, vehicle_ops=vops, bridge_ops=bops,
-                   point_rows=rows, scheme=scheme)
+                   point_rows=rows, scheme=scheme, coupling=coupling, iterative_ops=it_ops,
+                   iteration_tol=float(iteration_tol), max_iterations=int(max_iterations))
 
 
 def _step_rows(mr: Marcher, inp: SolverInput) -> StepRows:
@@ -440,6 +485,11 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     concatenated responses equal one :func:`solve` over all the steps, bit for bit. ``state`` is not modified;
     ``inp.speed_mps`` must be given.
 
+    Raises
+    ------
+    CouplingNotConverged
+        The iterative coupling: a step did not converge within ``max_iterations`` (its time and residual named).
+
     Returns
     -------
     Response
@@ -466,16 +516,20 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
                      lam=state.lam.copy())
     check_block(mr.bridge_ops, mr.vehicle_ops, krows, ks)
     ops, pts = mr.bridge_ops, mr.point_rows
-    if isinstance(ops, FEOperators) and isinstance(pts, FEPoints):
-        out = march_fe(ops, mr.vehicle_ops, krows, pts, ks, mr.scheme)
-    elif isinstance(ops, ModalOperators) and isinstance(pts, ModalPoints):
-        out = march_modal(ops, mr.vehicle_ops, krows, pts, ks, mr.scheme)
-    else:  # prepare() pairs them (check_fixed refuses a mix)
-        raise TypeError(f"{type(ops).__name__} with {type(pts).__name__}")
-    # the kernel outputs every row, the prepended one too (a copy of the previous block's last output; the kernel
-    # steps nothing at its row 0): dropped, so the compiled kernel is the one-shot's and the blocks match it bit
-    # for bit
-    bout, qh, qddh, lamh, en = (a[t_first:] for a in out)
+    if mr.coupling == "iterative":
+        bout, qh, qddh, lamh, en, its = _march_iterative(mr, krows, ks, t_first, state.steps_out)
+    else:
+        if isinstance(ops, FEOperators) and isinstance(pts, FEPoints):
+            out = march_fe(ops, mr.vehicle_ops, krows, pts, ks, mr.scheme)
+        elif isinstance(ops, ModalOperators) and isinstance(pts, ModalPoints):
+            out = march_modal(ops, mr.vehicle_ops, krows, pts, ks, mr.scheme)
+        else:  # prepare() pairs them (check_fixed refuses a mix)
+            raise TypeError(f"{type(ops).__name__} with {type(pts).__name__}")
+        # the kernel outputs every row, the prepended one too (a copy of the previous block's last output; the
+        # kernel steps nothing at its row 0): dropped, so the compiled kernel is the one-shot's and the blocks
+        # match it bit for bit
+        bout, qh, qddh, lamh, en = (a[t_first:] for a in out)
+        its = np.zeros(nb, dtype=np.int64)
     no = nb
     na = vs.axle_offsets_m.size
     cf = np.zeros((no, na))
@@ -486,10 +540,35 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     t = ((state.steps_out + np.arange(no)) * mr.dt_s).astype(np.float64)
     x_lead = np.asarray(inp.x_lead_m, dtype=float)
     axle_x = x_lead[:, None] - vs.axle_offsets_m[None, :]
-    resp = Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en)
+    resp = Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en,
+                    iterations=its)
     last = StepRows._make(np.ascontiguousarray(a[-1:]) for a in rows) if nb else state.last_rows
     return resp, MarchState(steps_out=state.steps_out + no, bridge=(ks.u, ks.v, ks.a), q=ks.q, qd=ks.qd, qdd=ks.qdd,
                             lam=ks.lam, last_rows=last)
+
+
+def _march_iterative(mr: Marcher, krows: StepRows, ks: KernelState, t_first: int, steps_out: int
+                     ) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray[np.int64]]:
+    """The iterative kernels over ``krows`` (row 0 not stepped, dropped when ``t_first``); raises
+    :class:`CouplingNotConverged` at the first step that did not converge."""
+    ops, pts, it = mr.bridge_ops, mr.point_rows, mr.iterative_ops
+    assert it is not None  # prepare() makes them for coupling = "iterative"
+    out: IterativeOutput
+    tol, n_it = mr.iteration_tol, mr.max_iterations
+    if isinstance(ops, FEOperators) and isinstance(pts, FEPoints):
+        out = march_fe_iterative(ops, mr.vehicle_ops, it, krows, pts, ks, mr.scheme, tol=tol, max_iterations=n_it)
+    elif isinstance(ops, ModalOperators) and isinstance(pts, ModalPoints):
+        out = march_modal_iterative(ops, mr.vehicle_ops, it, krows, pts, ks, mr.scheme, tol=tol,
+                                    max_iterations=n_it)
+    else:  # prepare() pairs them (check_fixed refuses a mix)
+        raise TypeError(f"{type(ops).__name__} with {type(pts).__name__}")
+    if out.failed_step >= 0:
+        # kernel row r of this block is step steps_out − t_first + r of the pass
+        step = steps_out - t_first + out.failed_step
+        raise CouplingNotConverged(step=step, t_s=step * mr.dt_s, residual=out.residual,
+                                   iterations=mr.max_iterations, tol=mr.iteration_tol)
+    return (out.bridge[t_first:], out.q[t_first:], out.qdd[t_first:], out.lam[t_first:], out.energy[t_first:],
+            out.iterations[t_first:])
 
 
 def solve(
@@ -503,6 +582,9 @@ def solve(
     integrator: Integrator | None = None,
     energy: bool = False,
     initial_u: NDArray[np.float64] | None = None,
+    coupling: Coupling = "direct",
+    iteration_tol: float = ITERATION_TOL,
+    max_iterations: int = MAX_ITERATIONS,
 ) -> Response:
     """March the coupled problem over the steps of ``inp`` (one :func:`march` of all of them).
 
@@ -525,6 +607,12 @@ def solve(
         Also return the mechanical energy at every step (slower).
     initial_u
         Bridge-only runs: initial FE displacement (released from rest); default static equilibrium.
+    coupling
+        ``"direct"`` (Lagrange multipliers, exact every step) or ``"iterative"`` (bridge and vehicles solved
+        apart and iterated on the contact forces, see the module docstring).
+    iteration_tol, max_iterations
+        The iterative coupling: relative change of the contact forces (∞-norm) that ends a step, and the most
+        iterations of a step before :class:`CouplingNotConverged` is raised.
 
     Notes
     -----
@@ -532,7 +620,8 @@ def solve(
     same equations block by block with the state carried between blocks.
     """
     mr = prepare(bridge, vehicles, dt_s=inp.dt_s, points=points, formulation=formulation, n_modes=n_modes,
-                 integrator=integrator, energy=energy, abutment_transition_m=inp.abutment_transition_m)
+                 integrator=integrator, energy=energy, abutment_transition_m=inp.abutment_transition_m,
+                 coupling=coupling, iteration_tol=iteration_tol, max_iterations=max_iterations)
     if inp.speed_mps is None:
         x_lead = np.asarray(inp.x_lead_m, dtype=float)
         inp = replace(inp, speed_mps=np.gradient(x_lead, inp.dt_s) if x_lead.size > 1 else np.zeros(x_lead.size))

@@ -1,0 +1,530 @@
+"""Iterative (fixed-point) coupling: bridge and vehicles solved apart, iterated on the contact forces every step.
+
+The same discrete equations as :mod:`simulator.interaction.kernel` (HHT-α, ``μ = (1 + α) λ_{n+1}``), solved
+the way of the iterative method of Calçada (1995) as described by Jorge, Neves, Calçada & Delgado (2014,
+seed document 002) and the separation method of seed 003: at each time step, from a guess ``μ⁰`` (the previous
+step's forces),
+
+    bridge:    K̂_b u^k = R_b − N_{n+1}ᵀ μ^k                       (the bridge under the wheel loads)
+    contact:   q_c^k  = N_{n+1} u^k + h_{n+1}                      (the wheels follow the deflected rail)
+    vehicles:  K̂_ff q_f^k = R_f − K̂_fc q_c^k                       (free DOFs, contact DOFs prescribed)
+    forces:    μ^{k+1} = K̂_cf q_f^k + K̂_cc q_c^k − R_c            (the reactions at the prescribed DOFs)
+
+until ``‖μ^{k+1} − μ^k‖∞ <= tol ‖μ^{k+1}‖∞``. Subscripts ``f`` and ``c`` split the vehicle DOFs into free ones
+and contact ones (every contact DOF is prescribed; the free DOFs all carry mass, so ``K̂_ff`` is positive
+definite). The bridge solve is the full one: the banded Cholesky sweeps of ``K̂_b`` on the whole load vector
+(finite elements) or the diagonal modal solve; neither the Schur complement nor ``K̂_b⁻¹`` of the direct method
+is used, so the two methods cross-check each other.
+
+The criterion is eq. (16) of Jorge et al. with the total force as the normaliser (their dynamic component is
+zero at a static start, where a relative test of it is meaningless). The iteration is a linear fixed point with
+iteration matrix ``−S_v N K̂_b⁻¹ Nᵀ`` (``S_v = K̂_cc − K̂_cf K̂_ff⁻¹ K̂_fc``, the vehicles' effective stiffness at
+the contacts): it converges when its spectral radius is below one, roughly when the wheelset masses are small
+against the bridge mass the wheels set in motion in a step; small time steps and heavy wheelsets on a light,
+finely meshed deck slow it down or make it diverge. A step that does not converge in ``max_iterations`` stops
+the march and is reported (:class:`IterativeOutput`), never passed over.
+
+After the step the contact DOFs' velocities and accelerations are set from the rail kinematics, as in the
+direct kernels.
+
+Glossary as in :mod:`simulator.interaction.kernel`; ``Aq``, ``Av``, ``Aa`` the vehicles' right-hand-side
+operators (``R_v = Aq q + Av q̇ + Aa q̈ + g − α Bᵀ λ_n``), ``free`` the free vehicle DOFs, ``H_ff = K̂_ff⁻¹``.
+
+References
+----------
+.. [1] Calçada, R. (1995). *Efeitos dinâmicos em pontes resultantes do tráfego ferroviário a alta velocidade*.
+   MSc thesis, FEUP, Porto.
+.. [2] Jorge, P., Neves, S., Calçada, R., Delgado, R. (2014). Dynamic behaviour of a railway viaduct with a
+   precast deck under traffic loads. Bauhaus Summer School in Forecast Engineering, Weimar (seed 002).
+.. [3] Yang, Y.-B., Yau, J.-D., Wu, Y.-S. (2004). *Vehicle–Bridge Interaction Dynamics*. World Scientific, ch. 6.
+.. [4] Neves, S. G. M., Azevedo, A. F. M., Calçada, R. (2012). A direct method for analyzing the vertical
+   vehicle–structure interaction. *Eng. Struct.* 34, 414–420 (the direct method it is checked against).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from simulator.interaction.kernel import (
+    _axpy,
+    _band_mv2,
+    _coeffs,
+    _dot,
+    _dot3,
+    _newmark_update,
+    _sweep_pairs,
+    _vehicle_energy,
+)
+from simulator.interaction.operands import (
+    FEOperators,
+    FEPoints,
+    KernelState,
+    ModalOperators,
+    ModalPoints,
+    Scheme,
+    StepRows,
+    VehicleOperators,
+)
+
+__all__ = ["CouplingNotConverged", "IterativeOperators", "IterativeOutput", "iterative_operators",
+           "march_fe_iterative", "march_modal_iterative"]
+
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+
+
+class CouplingNotConverged(RuntimeError):
+    """A step of the iterative coupling did not converge within ``max_iterations``.
+
+    Attributes
+    ----------
+    step
+        Step index from the start of the pass.
+    t_s
+        Time of the step from the start of the pass, s.
+    residual
+        Relative change of the contact forces at the last iteration.
+    iterations, tol
+        The iterations made (``max_iterations``) and the tolerance asked for.
+
+    ``context`` (e.g. the scenario file and the pass) leads the message.
+    """
+
+    def __init__(self, *, step: int, t_s: float, residual: float, iterations: int, tol: float, context: str = ""
+                 ) -> None:
+        self.step, self.t_s, self.residual, self.iterations, self.tol = step, t_s, residual, iterations, tol
+        lead = f"{context}: " if context else ""
+        super().__init__(f"{lead}iterative coupling did not converge at t = {t_s:.6g} s (step {step}): relative "
+                         f"change of the contact forces {residual:.3g} > iteration_tol = {tol:g} after "
+                         f"max_iterations = {iterations} iterations")
+
+
+class IterativeOperators(NamedTuple):
+    """The vehicles split into free and contact DOFs, for the vehicle solve with prescribed contacts.
+
+    Attributes
+    ----------
+    free
+        Free vehicle DOFs (all but the contact DOFs), shape (mf,), int64.
+    H_ff
+        ``K̂_ff⁻¹``, shape (mf, mf).
+    K_fc, K_cf, K_cc
+        Blocks of ``K̂_v`` (free × contact, contact × free, contact × contact; contacts in the order of
+        ``VehicleOperators.contact_dofs``), shapes (mf, nc), (nc, mf), (nc, nc).
+    Aq, Av, Aa
+        Right-hand-side operators ``R_v = Aq q + Av q̇ + Aa q̈ + g − α Bᵀ λ_n``, shape (m, m).
+    """
+
+    free: I64
+    H_ff: F64
+    K_fc: F64
+    K_cf: F64
+    K_cc: F64
+    Aq: F64
+    Av: F64
+    Aa: F64
+
+
+class IterativeOutput(NamedTuple):
+    """What an iterative march returns.
+
+    Attributes
+    ----------
+    bridge, q, qdd, lam, energy
+        As :data:`simulator.interaction.kernel.KernelOutput` (rows after ``failed_step`` are zeros).
+    iterations
+        Bridge–vehicle solves of every step, shape (nt,), int64 (0 at row 0, which is not stepped).
+    failed_step
+        The first step that did not converge within ``max_iterations`` (the march stopped there), else −1.
+    residual
+        The relative change of the contact forces at the last iteration of ``failed_step`` (else of the last
+        step).
+    """
+
+    bridge: F64
+    q: F64
+    qdd: F64
+    lam: F64
+    energy: F64
+    iterations: I64
+    failed_step: int
+    residual: float
+
+
+def iterative_operators(veh: VehicleOperators, scheme: Scheme) -> IterativeOperators:
+    """Split ``K̂_v = c0 M + (1 + α)(c1 C + K)`` at the contact DOFs and form the right-hand-side operators."""
+    c0, c1, c2, c3, c4, c5 = _coeffs(scheme.dt_s, scheme.beta, scheme.gamma)
+    al = scheme.alpha
+    M, C, K = veh.M, veh.C, veh.K
+    m = M.shape[0]
+    cd = veh.contact_dofs
+    free = np.setdiff1d(np.arange(m, dtype=np.int64), cd).astype(np.int64)
+    Kh = c0 * M + (1.0 + al) * (c1 * C + K)
+    Kff = Kh[np.ix_(free, free)]
+    H_ff = np.linalg.inv(Kff) if free.size else np.zeros((0, 0))
+
+    def c(a: F64) -> F64:
+        return np.ascontiguousarray(a, dtype=np.float64)
+
+    return IterativeOperators(
+        free=np.ascontiguousarray(free), H_ff=c(H_ff), K_fc=c(Kh[np.ix_(free, cd)]), K_cf=c(Kh[np.ix_(cd, free)]),
+        K_cc=c(Kh[np.ix_(cd, cd)]), Aq=c(c0 * M + (1.0 + al) * c1 * C + al * K),
+        Av=c(c2 * M + ((1.0 + al) * c4 + al) * C), Aa=c(c3 * M + (1.0 + al) * c5 * C))
+
+
+def _output(out: tuple[F64, F64, F64, F64, F64, I64, int, float]) -> IterativeOutput:
+    b, q, qdd, lam, en, its, failed, res = out
+    return IterativeOutput(bridge=b, q=q, qdd=qdd, lam=lam, energy=en, iterations=its, failed_step=int(failed),
+                           residual=float(res))
+
+
+def march_fe_iterative(ops: FEOperators, veh: VehicleOperators, it: IterativeOperators, rows: StepRows,
+                       points: FEPoints, state: KernelState, scheme: Scheme, *, tol: float,
+                       max_iterations: int) -> IterativeOutput:
+    """March the full finite-element bridge over ``rows`` by fixed-point iteration; ``state`` advanced in place.
+
+    ``tol`` is the relative change of the contact forces that ends a step's iterations and ``max_iterations``
+    the most bridge–vehicle solves of a step.
+    """
+    return _output(_march_fe_it(
+        ops.M_band, ops.K_band, ops.rows_fwd, ops.pairs_fwd, ops.rows_bwd, ops.pairs_bwd, ops.rayleigh_a,
+        ops.rayleigh_b, veh.M, veh.K, veh.g, veh.contact_dofs, veh.force_loads_n,
+        it.free, it.H_ff, it.K_fc, it.K_cf, it.K_cc, it.Aq, it.Av, it.Aa,
+        rows.cidx, rows.cval, rows.cval1, rows.cval2, rows.h, rows.hd, rows.hdd, rows.xd, rows.xdd, rows.fidx,
+        rows.fval, points.idx, points.val, points.kind,
+        state.u, state.v, state.a, state.q, state.qd, state.qdd, state.lam,
+        scheme.dt_s, scheme.beta, scheme.gamma, scheme.alpha, scheme.energy, float(tol), int(max_iterations)))
+
+
+def march_modal_iterative(ops: ModalOperators, veh: VehicleOperators, it: IterativeOperators, rows: StepRows,
+                          points: ModalPoints, state: KernelState, scheme: Scheme, *, tol: float,
+                          max_iterations: int) -> IterativeOutput:
+    """March the modal bridge over ``rows`` by fixed-point iteration (``state.u``, ``v``, ``a``: modal
+    coordinates, advanced in place); arguments as :func:`march_fe_iterative`."""
+    return _output(_march_modal_it(
+        ops.Phi, ops.om2, ops.cm, veh.M, veh.K, veh.g, veh.contact_dofs, veh.force_loads_n,
+        it.free, it.H_ff, it.K_fc, it.K_cf, it.K_cc, it.Aq, it.Av, it.Aa,
+        rows.cidx, rows.cval, rows.cval1, rows.cval2, rows.h, rows.hd, rows.hdd, rows.xd, rows.xdd, rows.fidx,
+        rows.fval, points.row, points.kind,
+        state.u, state.v, state.a, state.q, state.qd, state.qdd, state.lam,
+        scheme.dt_s, scheme.beta, scheme.gamma, scheme.alpha, scheme.energy, float(tol), int(max_iterations)))
+
+
+@njit(cache=True, fastmath=True)
+def _vehicle_known(Aq: F64, Av: F64, Aa: F64, gv: F64, q: F64, qd: F64, qdd: F64, lam: F64, cdof: I64,
+                   alpha: float, Rv: F64) -> None:
+    """``R_v = Aq q + Av q̇ + Aa q̈ + g − α Bᵀ λ_n`` into ``Rv``."""
+    for i in range(q.shape[0]):
+        Rv[i] = gv[i] + _dot(Aq[i], q) + _dot(Av[i], qd) + _dot(Aa[i], qdd)
+    for j in range(cdof.shape[0]):
+        Rv[cdof[j]] -= alpha * lam[j]
+
+
+@njit(cache=True, fastmath=True)
+def _vehicle_forces(free: I64, H_ff: F64, K_fc: F64, K_cf: F64, K_cc: F64, Rv: F64, cdof: I64, qc: F64,
+                    rf: F64, qf: F64, mu_new: F64) -> None:
+    """The vehicles with their contact DOFs at ``qc``: free DOFs into ``qf``, contact reactions into ``mu_new``."""
+    mf = free.shape[0]
+    nc = cdof.shape[0]
+    for i in range(mf):
+        rf[i] = Rv[free[i]] - _dot(K_fc[i], qc)
+    for i in range(mf):
+        qf[i] = _dot(H_ff[i], rf)
+    for j in range(nc):
+        mu_new[j] = _dot(K_cf[j], qf) + _dot(K_cc[j], qc) - Rv[cdof[j]]
+
+
+@njit(cache=True, fastmath=True)
+def _change(mu: F64, mu_new: F64) -> float:
+    """``‖μ_new − μ‖∞ / ‖μ_new‖∞`` (0 when both vanish) and ``μ ← μ_new``."""
+    d = 0.0
+    s = 0.0
+    for j in range(mu.shape[0]):
+        d = max(d, abs(mu_new[j] - mu[j]))
+        s = max(s, abs(mu_new[j]))
+        mu[j] = mu_new[j]
+    if d == 0.0:
+        return 0.0
+    return d / s if s > 0.0 else np.inf
+
+
+@njit(cache=True, fastmath=True)
+def _assemble_q(free: I64, qf: F64, cdof: I64, qc: F64, qn: F64) -> None:
+    for i in range(free.shape[0]):
+        qn[free[i]] = qf[i]
+    for j in range(cdof.shape[0]):
+        qn[cdof[j]] = qc[j]
+
+
+@njit(cache=True, fastmath=True)
+def _march_fe_it(Mb: F64, Kb: F64, rows_f: F64, pairs_f: F64, rows_b: F64, pairs_b: F64, a_r: float, b_r: float,
+                 Mv: F64, Kv: F64, gv: F64, cdof: I64, P: F64, free: I64, H_ff: F64, K_fc: F64, K_cf: F64,
+                 K_cc: F64, Aq: F64, Av: F64, Aa: F64, cidx: I64, cval: F64, cval1: F64, cval2: F64, h: F64,
+                 hd: F64, hdd: F64, xd: F64, xdd: F64, fidx: I64, fval: F64, sidx: I64, sval: F64, skind: I64,
+                 u: F64, v: F64, a: F64, q: F64, qd: F64, qdd: F64, lam: F64, dt: float, beta: float,
+                 gamma: float, alpha: float, want_energy: bool, tol: float, max_it: int
+                 ) -> tuple[F64, F64, F64, F64, F64, I64, int, float]:
+    nt = cidx.shape[0]
+    n = u.shape[0]
+    m = q.shape[0]
+    nc = cdof.shape[0]
+    nf = P.shape[0]
+    ns = sidx.shape[0]
+    mf = free.shape[0]
+    p = (Mb.shape[0] - 1) // 2
+    c0, c1, c2, c3, c4, c5 = _coeffs(dt, beta, gamma)
+    bout = np.zeros((nt, ns))
+    qh = np.zeros((nt, m))
+    qddh = np.zeros((nt, m))
+    lamh = np.zeros((nt, nc))
+    energy = np.zeros(nt)
+    its = np.zeros(nt, dtype=np.int64)
+    x1 = np.zeros(n)
+    x2 = np.zeros(n)
+    R = np.zeros(n)
+    Rk = np.zeros(n)
+    yb = np.zeros(n)
+    tmp = np.zeros(n)
+    Rv = np.zeros(m)
+    qn = np.zeros(m)
+    rf = np.zeros(mf)
+    qf = np.zeros(mf)
+    qc = np.zeros(nc)
+    mu = np.zeros(nc)
+    mu_new = np.zeros(nc)
+    res = 0.0
+    for t in range(nt):
+        if t > 0:
+            # --- bridge right-hand side without the contact forces of the step (as the direct kernel) ---
+            for i in range(n):
+                w1i = c0 * u[i] + c2 * v[i] + c3 * a[i]
+                w2i = (1.0 + alpha) * (c1 * u[i] + c4 * v[i] + c5 * a[i]) + alpha * v[i]
+                x1[i] = w1i + a_r * w2i
+                x2[i] = b_r * w2i + alpha * u[i]
+            _band_mv2(Mb, x1, Kb, x2, R, p)
+            for f in range(nf):
+                for k in range(fidx.shape[2]):
+                    R[fidx[t, f, k]] -= (1.0 + alpha) * P[f] * fval[t, f, k]
+                    R[fidx[t - 1, f, k]] += alpha * P[f] * fval[t - 1, f, k]
+            for j in range(nc):
+                for k in range(cidx.shape[2]):
+                    R[cidx[t - 1, j, k]] += alpha * lam[j] * cval[t - 1, j, k]
+            _vehicle_known(Aq, Av, Aa, gv, q, qd, qdd, lam, cdof, alpha, Rv)
+            for j in range(nc):
+                mu[j] = (1.0 + alpha) * lam[j]  # predictor: the previous step's forces
+            k_it = 0
+            while True:
+                # bridge under the current wheel loads: the whole load vector through the Cholesky sweeps
+                for i in range(n):
+                    Rk[i] = R[i]
+                for j in range(nc):
+                    for k in range(cidx.shape[2]):
+                        Rk[cidx[t, j, k]] -= mu[j] * cval[t, j, k]
+                _sweep_pairs(rows_f, pairs_f, Rk, yb, False)
+                _sweep_pairs(rows_b, pairs_b, yb, yb, True)
+                for j in range(nc):
+                    s = h[t, j]
+                    for k in range(cidx.shape[2]):
+                        s += cval[t, j, k] * yb[cidx[t, j, k]]
+                    qc[j] = s
+                _vehicle_forces(free, H_ff, K_fc, K_cf, K_cc, Rv, cdof, qc, rf, qf, mu_new)
+                res = _change(mu, mu_new)
+                k_it += 1
+                if res <= tol or k_it >= max_it:
+                    break
+            its[t] = k_it
+            if not res <= tol:
+                return bout, qh, qddh, lamh, energy, its, t, res
+            for j in range(nc):
+                lam[j] = mu[j] / (1.0 + alpha)
+            _assemble_q(free, qf, cdof, qc, qn)
+            _newmark_update(yb, u, v, a, c0, c1, c2, c3, c4, c5)
+            _newmark_update(qn, q, qd, qdd, c0, c1, c2, c3, c4, c5)
+            for j in range(nc):  # contact DOFs: velocity and acceleration from the rail kinematics
+                s0v = 0.0
+                s0a = 0.0
+                s1u = 0.0
+                s1v = 0.0
+                s2u = 0.0
+                for k in range(cidx.shape[2]):
+                    d = cidx[t, j, k]
+                    s0v += cval[t, j, k] * v[d]
+                    s0a += cval[t, j, k] * a[d]
+                    s1u += cval1[t, j, k] * u[d]
+                    s1v += cval1[t, j, k] * v[d]
+                    s2u += cval2[t, j, k] * u[d]
+                dj = cdof[j]
+                qd[dj] = s0v + xd[t] * s1u + hd[t, j]
+                qdd[dj] = s0a + 2.0 * xd[t] * s1v + xd[t] * xd[t] * s2u + xdd[t] * s1u + hdd[t, j]
+        for s_ in range(ns):
+            acc = 0.0
+            for k in range(4):
+                d = sidx[s_, k]
+                if skind[s_] == 0:
+                    acc += sval[s_, k] * u[d]
+                elif skind[s_] == 1:
+                    acc += sval[s_, k] * v[d]
+                else:
+                    acc += sval[s_, k] * a[d]
+            bout[t, s_] = acc
+        for i in range(m):
+            qh[t, i] = q[i]
+            qddh[t, i] = qdd[i]
+        for j in range(nc):
+            lamh[t, j] = lam[j]
+        if want_energy:
+            _band_mv2(Mb, v, Kb, u, tmp, p)
+            e = 0.0
+            _band_mv2(Mb, v, Kb, np.zeros(n), x1, p)
+            for i in range(n):
+                e += 0.5 * v[i] * x1[i] + 0.5 * u[i] * (tmp[i] - x1[i])
+            energy[t] = e + _vehicle_energy(Mv, Kv, gv, q, qd)
+    return bout, qh, qddh, lamh, energy, its, -1, res
+
+
+@njit(cache=True, fastmath=True)
+def _march_modal_it(Phi: F64, om2: F64, cm: F64, Mv: F64, Kv: F64, gv: F64, cdof: I64, P: F64, free: I64,
+                    H_ff: F64, K_fc: F64, K_cf: F64, K_cc: F64, Aq: F64, Av: F64, Aa: F64, cidx: I64, cval: F64,
+                    cval1: F64, cval2: F64, h: F64, hd: F64, hdd: F64, xd: F64, xdd: F64, fidx: I64, fval: F64,
+                    srow: F64, skind: I64, eta: F64, etad: F64, etadd: F64, q: F64, qd: F64, qdd: F64, lam: F64,
+                    dt: float, beta: float, gamma: float, alpha: float, want_energy: bool, tol: float, max_it: int
+                    ) -> tuple[F64, F64, F64, F64, F64, I64, int, float]:
+    nt = cidx.shape[0]
+    nm = eta.shape[0]
+    m = q.shape[0]
+    nc = cdof.shape[0]
+    nf = P.shape[0]
+    ns = srow.shape[0]
+    mf = free.shape[0]
+    c0, c1, c2, c3, c4, c5 = _coeffs(dt, beta, gamma)
+    ikh = np.empty(nm)
+    for i in range(nm):
+        ikh[i] = 1.0 / (c0 + (1.0 + alpha) * (c1 * cm[i] + om2[i]))
+    bout = np.zeros((nt, ns))
+    qh = np.zeros((nt, m))
+    qddh = np.zeros((nt, m))
+    lamh = np.zeros((nt, nc))
+    energy = np.zeros(nt)
+    its = np.zeros(nt, dtype=np.int64)
+    # contact and force rows r = Σ_k cval[k] Φ[cidx[k], :], double-buffered (the HHT-α terms read the previous
+    # step's), built as in the direct modal kernel
+    rcb = np.zeros((2, nc, nm))
+    rfb = np.zeros((2, nf, nm))
+    con = np.zeros((2, nc), dtype=np.bool_)
+    fon = np.zeros((2, nf), dtype=np.bool_)
+    R = np.zeros(nm)
+    un = np.zeros(nm)
+    Rv = np.zeros(m)
+    qn = np.zeros(m)
+    rf = np.zeros(mf)
+    qf = np.zeros(mf)
+    qc = np.zeros(nc)
+    mu = np.zeros(nc)
+    mu_new = np.zeros(nc)
+    res = 0.0
+    for t in range(nt):
+        cur = t % 2
+        old = 1 - cur
+        for j in range(nc):
+            row = rcb[cur, j]
+            if con[cur, j]:
+                row[:] = 0.0
+            on = False
+            for k in range(cidx.shape[2]):
+                w = cval[t, j, k]
+                if w != 0.0:
+                    _axpy(row, w, Phi[cidx[t, j, k]])
+                    on = True
+            con[cur, j] = on
+        for f in range(nf):
+            row = rfb[cur, f]
+            if fon[cur, f]:
+                row[:] = 0.0
+            on = False
+            for k in range(fidx.shape[2]):
+                w = fval[t, f, k]
+                if w != 0.0:
+                    _axpy(row, w, Phi[fidx[t, f, k]])
+                    on = True
+            fon[cur, f] = on
+        if t > 0:
+            for i in range(nm):
+                w1 = c0 * eta[i] + c2 * etad[i] + c3 * etadd[i]
+                w2 = (1.0 + alpha) * (c1 * eta[i] + c4 * etad[i] + c5 * etadd[i]) + alpha * etad[i]
+                R[i] = w1 + cm[i] * w2 + alpha * om2[i] * eta[i]
+            for f in range(nf):
+                if fon[cur, f]:
+                    _axpy(R, -(1.0 + alpha) * P[f], rfb[cur, f])
+                if alpha != 0.0 and fon[old, f]:
+                    _axpy(R, alpha * P[f], rfb[old, f])
+            if alpha != 0.0:
+                for j in range(nc):
+                    if con[old, j]:
+                        _axpy(R, alpha * lam[j], rcb[old, j])
+            _vehicle_known(Aq, Av, Aa, gv, q, qd, qdd, lam, cdof, alpha, Rv)
+            for j in range(nc):
+                mu[j] = (1.0 + alpha) * lam[j]
+            k_it = 0
+            while True:
+                # bridge under the current wheel loads: the diagonal modal solve
+                for i in range(nm):
+                    un[i] = R[i]
+                for j in range(nc):
+                    if con[cur, j]:
+                        _axpy(un, -mu[j], rcb[cur, j])
+                for i in range(nm):
+                    un[i] *= ikh[i]
+                for j in range(nc):
+                    qc[j] = h[t, j] + (_dot(rcb[cur, j], un) if con[cur, j] else 0.0)
+                _vehicle_forces(free, H_ff, K_fc, K_cf, K_cc, Rv, cdof, qc, rf, qf, mu_new)
+                res = _change(mu, mu_new)
+                k_it += 1
+                if res <= tol or k_it >= max_it:
+                    break
+            its[t] = k_it
+            if not res <= tol:
+                return bout, qh, qddh, lamh, energy, its, t, res
+            for j in range(nc):
+                lam[j] = mu[j] / (1.0 + alpha)
+            _assemble_q(free, qf, cdof, qc, qn)
+            _newmark_update(un, eta, etad, etadd, c0, c1, c2, c3, c4, c5)
+            _newmark_update(qn, q, qd, qdd, c0, c1, c2, c3, c4, c5)
+            for j in range(nc):
+                s0v = 0.0
+                s0a = 0.0
+                s1u = 0.0
+                s1v = 0.0
+                s2u = 0.0
+                for k in range(cidx.shape[2]):
+                    if cval[t, j, k] != 0.0 or cval1[t, j, k] != 0.0 or cval2[t, j, k] != 0.0:
+                        de, dv, da = _dot3(Phi[cidx[t, j, k]], eta, etad, etadd)
+                        s0v += cval[t, j, k] * dv
+                        s0a += cval[t, j, k] * da
+                        s1u += cval1[t, j, k] * de
+                        s1v += cval1[t, j, k] * dv
+                        s2u += cval2[t, j, k] * de
+                dj = cdof[j]
+                qd[dj] = s0v + xd[t] * s1u + hd[t, j]
+                qdd[dj] = s0a + 2.0 * xd[t] * s1v + xd[t] * xd[t] * s2u + xdd[t] * s1u + hdd[t, j]
+        for s_ in range(ns):
+            if skind[s_] == 0:
+                bout[t, s_] = _dot(srow[s_], eta)
+            elif skind[s_] == 1:
+                bout[t, s_] = _dot(srow[s_], etad)
+            else:
+                bout[t, s_] = _dot(srow[s_], etadd)
+        for i in range(m):
+            qh[t, i] = q[i]
+            qddh[t, i] = qdd[i]
+        for j in range(nc):
+            lamh[t, j] = lam[j]
+        if want_energy:
+            e = 0.0
+            for i in range(nm):
+                e += 0.5 * (etad[i] * etad[i] + om2[i] * eta[i] * eta[i])
+            energy[t] = e + _vehicle_energy(Mv, Kv, gv, q, qd)
+    return bout, qh, qddh, lamh, energy, its, -1, res
