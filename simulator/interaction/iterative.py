@@ -2,8 +2,8 @@
 
 The same discrete equations as :mod:`simulator.interaction.kernel` (HHT-α, ``μ = (1 + α) λ_{n+1}``), solved
 the way of the iterative method of Calçada (1995) as described by Jorge, Neves, Calçada & Delgado (2014,
-seed document 002) and the separation method of seed 003: at each time step, from a guess ``μ⁰`` (the previous
-step's forces),
+seed document 002) and of the separation method of seed document 003 (which reports 2 to 4 iterations per
+step): at each time step, from a guess ``μ⁰`` (the previous step's forces),
 
     bridge:    K̂_b u^k = R_b − N_{n+1}ᵀ μ^k                       (the bridge under the wheel loads)
     contact:   q_c^k  = N_{n+1} u^k + h_{n+1}                      (the wheels follow the deflected rail)
@@ -32,11 +32,11 @@ operators (``R_v = Aq q + Av q̇ + Aa q̈ + g − α Bᵀ λ_n``), ``free`` the 
 
 References
 ----------
-.. [1] Calçada, R. (1995). *Efeitos dinâmicos em pontes resultantes do tráfego ferroviário a alta velocidade*.
-   MSc thesis, FEUP, Porto.
+.. [1] Calçada, R. (1995), the iterative method as presented and used by [2] (eqs. 13–16).
 .. [2] Jorge, P., Neves, S., Calçada, R., Delgado, R. (2014). Dynamic behaviour of a railway viaduct with a
-   precast deck under traffic loads. Bauhaus Summer School in Forecast Engineering, Weimar (seed 002).
-.. [3] Yang, Y.-B., Yau, J.-D., Wu, Y.-S. (2004). *Vehicle–Bridge Interaction Dynamics*. World Scientific, ch. 6.
+   precast deck under traffic loads. Bauhaus Summer School in Forecast Engineering, Weimar (seed document 002).
+.. [3] Yang, Y.-B., Yau, J.-D., Wu, Y.-S. (2004). *Vehicle–Bridge Interaction Dynamics*. World Scientific
+   (iterative vehicle–bridge solution schemes).
 .. [4] Neves, S. G. M., Azevedo, A. F. M., Calçada, R. (2012). A direct method for analyzing the vertical
    vehicle–structure interaction. *Eng. Struct.* 34, 414–420 (the direct method it is checked against).
 """
