@@ -242,8 +242,9 @@ def _template_fidelity(ref: Any, dmg: Any, base: Any, centre_m: float) -> dict[s
     """How close the twin's templates are to the true damage signal of one noise-free pass pair:
     ``d_true`` its nuisance-projected norm in the healthy metric (the ``d′`` the detector can use),
     ``d_twin`` the twin's predicted ``d′`` for the zone at the damage centre, ``cos_zone`` / ``cos_best``
-    the cosine (healthy metric, nuisance projected) of the true change with that zone's template and with
-    the best of the bank."""
+    the cosine (healthy metric, nuisance projected) of the true change with that zone's template (the best
+    of its copies at the bank's stiffness factors) and with the best of the bank, ``zone_best_m`` the centre
+    of that best zone."""
     from shm.damage.subspace import _projected_templates
 
     prec = np.asarray(ref.precision)
@@ -254,9 +255,9 @@ def _template_fidelity(ref: Any, dmg: Any, base: Any, centre_m: float) -> dict[s
     cos = w @ prec @ wt[0]
     zc = np.asarray(ref.zone_edges_m).mean(axis=1)
     near = np.flatnonzero(np.abs(zc - centre_m) <= np.min(np.abs(zc - centre_m)) + 1e-9)
-    k = int(near[len(near) // 2])
+    k = int(near[np.argmax(cos[near])])  # the zone's copy at the stiffness factor nearest the truth
     return {"d_true": float(d_true[0]), "d_twin": float(amp[k]), "cos_zone": float(cos[k]),
-            "cos_best": float(np.max(cos))}
+            "cos_best": float(np.max(cos)), "zone_best_m": float(zc[int(np.argmax(cos))])}
 
 
 def _location_limit(ref: Any, d_prime: float, speed_mps: float, centre_m: float, passes: int = 1,
@@ -382,7 +383,7 @@ def main(argv: list[str] | None = None) -> int:
                         f"limit_{a.fleet}", "limit_loc", f"limit_loc_{a.fleet}", "twin_auc", "twin_far",
                         "twin_far_in_range", "twin_out_of_range", "twin_det", "twin_loc_pct", f"fleet{a.fleet}_auc",
                         f"fleet{a.fleet}_far", f"fleet{a.fleet}_det", f"fleet{a.fleet}_loc_pct", "cwt_band_auc",
-                        "cwt_band_far", "d_true", "d_twin", "cos_zone", "cos_best", "errors") if c in df]
+                        "cwt_band_far", "d_true", "d_twin", "cos_zone", "cos_best", "zone_best_m", "errors") if c in df]
     head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "
             f"{platform.python_version()}, {a.workers} workers, {wall:.0f} s wall: `benchmarks/drive_by_validation.py "
             f"--seed {a.seed} --count {a.count} --baseline {a.baseline} --test {a.test} --damaged {a.damaged} "
