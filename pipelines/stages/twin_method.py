@@ -55,7 +55,8 @@ class TwinParams:
     covariance: Literal["spiked", "ledoit_wolf"] = param("spiked", doc="healthy residual covariance model")
     nuisance: tuple[Literal["speed", "load", "stiffness"], ...] = param(
         ("load",), doc="twin nuisance directions projected out of the templates")
-    twin_speeds: int = param(3, ge=1, le=9, doc="speeds across the healthy range at which the twin runs")
+    twin_speeds: int = param(9, ge=1, le=25, doc="speeds across the healthy range at which the twin runs (the "
+                                                 "damage signature turns quickly with the speed)")
     fleet_passes: int = param(10, ge=2, le=1000, doc="passes pooled by fleet_score")
     track: Literal["auto", "smooth", "estimated"] = param(
         "auto", doc="rail profile of the twin: estimated from axle accelerometers (auto: when the train has them)")
