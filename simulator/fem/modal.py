@@ -55,7 +55,10 @@ def modes(model: BeamModel, n_modes: int) -> Modes:
     if n <= _DENSE_LIMIT or k >= n - 1:
         w2, phi = sla.eigh(model.K.toarray(), model.M.toarray(), subset_by_index=[0, k - 1])
     else:
-        w2, phi = spla.eigsh(model.K.tocsc(), k=k, M=model.M.tocsc(), sigma=0.0, which="LM")
+        # a fixed starting vector: ARPACK's own random one made the modes, and every response built on
+        # them, differ between runs at round-off (1e-8 of the peak acceleration on a 300-element viaduct)
+        v0 = np.random.default_rng(0).standard_normal(n)
+        w2, phi = spla.eigsh(model.K.tocsc(), k=k, M=model.M.tocsc(), sigma=0.0, which="LM", v0=v0)
         order = np.argsort(w2)
         w2, phi = w2[order], phi[:, order]
         norms = np.sqrt(np.einsum("ij,ij->j", phi, model.M @ phi))

@@ -81,3 +81,13 @@ def test_support_springs_lower_frequency_and_stiff_springs_recover_rigid() -> No
     lossy = modes(assemble_beam((L_M,), support_stiffness_n_per_m=1e7, support_loss=(0.5, 0.0), **kw), 1).freqs_hz[0]
     assert stiff == pytest.approx(rigid, rel=1e-6)
     assert lossy < soft < rigid
+
+
+def test_sparse_modes_are_the_same_on_every_call() -> None:
+    """Oracle: determinism. Above the dense limit the modes come from ARPACK (shift-invert), whose own
+    random starting vector made two calls, and so every response built on them, differ at round-off."""
+    beam = assemble_beam((16.5, 21.0, 21.0), E_pa=E_PA, I_m4=I_M4, mass_per_m_kg=MASS_KG_M, elements_per_span=100)
+    assert beam.n_dof > 400  # the sparse branch
+    a, b = modes(beam, 12), modes(beam, 12)
+    np.testing.assert_array_equal(a.shapes, b.shapes)
+    np.testing.assert_array_equal(a.omega_rad_s, b.omega_rad_s)
