@@ -57,14 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     from pipelines.stages.methods import METHODS
     from shm.damage.subspace import _projected_templates
     from simulator.run import simulate_pass
-    from simulator.scenario import SensorConfig, load_scenario
 
-    sc = load_scenario(a.scenario)
+    sc, healthy = validation.scenario_pair(a.scenario)
     zone = sc.bridge.damage[0]
-    temp = SensorConfig(name="deck_temp", on="bridge", quantity="temperature", fs_hz=1.0,
-                        x_m=0.5 * sc.bridge.length_m, noise_std=0.1)  # as drive_by_validation.py adds it
-    sc = dataclasses.replace(sc, sensors=(*sc.sensors, temp))
-    healthy = dataclasses.replace(sc, bridge=dataclasses.replace(sc.bridge, damage=()))
     cfg = MethodConfig(name="twin", params=json.loads(a.params))
     cache = validation._pass_cache(a.scenario, a.cache)
     feats: dict[str, list[Any]] = {"base": [], "test": [], "dmg": []}

@@ -104,6 +104,18 @@ def _pass_cache(path: str, root: str | None) -> Any:
     return get
 
 
+def scenario_pair(path: str) -> tuple[Any, Any]:
+    """The damaged scenario of ``path`` with the bridge temperature sensor this study adds (1 Hz,
+    σ 0.1 °C, mid-bridge), and the same scenario without its damage."""
+    from simulator.scenario import SensorConfig, load_scenario
+
+    sc = load_scenario(path)
+    temp = SensorConfig(name="deck_temp", on="bridge", quantity="temperature", fs_hz=1.0,
+                        x_m=0.5 * sc.bridge.length_m, noise_std=0.1)
+    sc = dataclasses.replace(sc, sensors=(*sc.sensors, temp))
+    return sc, dataclasses.replace(sc, bridge=dataclasses.replace(sc.bridge, damage=()))
+
+
 def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
     """Every figure of one scenario (see the module docstring)."""
     warnings.simplefilter("ignore", RuntimeWarning)
@@ -114,18 +126,13 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
     from shm.damage.detectability import auc_from_d_prime
     from simulator.detectability import group_limit, sensitivities
     from simulator.run import simulate_pass
-    from simulator.scenario import SensorConfig, load_scenario
 
     t0 = time.perf_counter()
-    sc = load_scenario(path)
+    sc, healthy = scenario_pair(path)
     zone = sc.bridge.damage[0]
     edges = np.concatenate([[0.0], np.cumsum(sc.bridge.spans_m)])
     span = int(np.searchsorted(edges, 0.5 * (zone.x_start_m + zone.x_end_m)) - 1)
     span_m = float(sc.bridge.spans_m[span])
-    temp = SensorConfig(name="deck_temp", on="bridge", quantity="temperature", fs_hz=1.0,
-                        x_m=0.5 * sc.bridge.length_m, noise_std=0.1)
-    sc = dataclasses.replace(sc, sensors=(*sc.sensors, temp))
-    healthy = dataclasses.replace(sc, bridge=dataclasses.replace(sc.bridge, damage=()))
     cfgs = {"twin": MethodConfig(name="twin", params=dict(args["params"])),
             "cwt_band": MethodConfig(name="cwt_band")}
     nb, nt, nd = args["baseline"], args["test"], args["damaged"]

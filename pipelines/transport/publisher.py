@@ -76,15 +76,12 @@ class Publisher:
         :data:`~pipelines.transport.subscriber.SYNC_KEY` that each subscriber answers once the marker
         has come through its callback. Returns the number of answers; other programs' subscribers are
         not waited for, and ``timeout_s`` bounds the wait for a slow one."""
-        z = self._zenoh
         self._flushes += 1
         token = f"{self.node.session.zid()}-{self._flushes}"
         sites = sorted({t.split("/")[1] for t in self._pubs if t.startswith("shm/") and t.count("/") >= 2})
-        for site in sites:  # a publisher like the data's (a session-level put may not be reliable)
-            marker = self.node.own(self.node.session.declare_publisher(
-                f"shm/{site}/sync/{token}", congestion_control=self._cc, reliability=z.Reliability.RELIABLE,
-                express=self._express))
-            marker.put(b"")
+        z = self._zenoh
+        for site in sites:  # on a publisher like the data's, so it queues behind them
+            self.declare(f"shm/{site}/sync/{token}").put(b"")
         n = 0
         for reply in self.node.session.get(f"shm/*/sync/{token}?{','.join(sites)}", target=z.QueryTarget.ALL,
                                            consolidation=z.ConsolidationMode.NONE, timeout=timeout_s,

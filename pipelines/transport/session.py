@@ -2,10 +2,10 @@
 
 :func:`open_session` is a context manager: on exit it undeclares everything declared through the
 returned :class:`Node` (subscribers, queryables, tokens) and closes the session, so no Zenoh callback
-thread keeps the interpreter alive at exit. Publishers are left to the session's close, which sends
-what is still queued first: undeclaring a publisher drops its messages still in the send queue (a
-replay at ``--rate max`` into a slow subscriber lost up to 4 of 690 that way). Without explicit endpoints, the first
-process listens on :data:`~pipelines.transport.config.DEFAULT_ENDPOINT` and later ones connect to it.
+thread keeps the interpreter alive at exit. Publishers are left to the session's close: undeclaring
+one drops its messages still in the send queue (a replay at ``--rate max`` into a slow subscriber lost
+up to 4 of 690 that way). Without explicit endpoints, the first process listens on
+:data:`~pipelines.transport.config.DEFAULT_ENDPOINT` and later ones connect to it.
 """
 
 from __future__ import annotations
