@@ -29,8 +29,10 @@ __all__ = ["SimulationError", "check_finite_output", "check_scenario", "free_dof
 
 
 def vehicle_sensor_target(s: SensorConfig, vs: VehicleSet) -> tuple[str, int] | tuple[str, str]:
-    """What a vehicle sensor reads: ``("axle", train_axle_index)`` for a contact force, ``("dof", global_dof)``
-    otherwise; ``("error:<key>", reason)`` when the train has no such vehicle, axle or DOF."""
+    """What a vehicle sensor reads: ``("axle", train_axle_index)`` for a contact force, ``("dof", column)``
+    otherwise, the column of the solver's ``Response.q``/``qdd`` (a global DOF, or ``n_dof + i`` for the
+    vehicles' output point ``i`` such as ``seatK_floor``); ``("error:<key>", reason)`` when the train has no
+    such vehicle, axle, DOF or output point."""
     n = len(vs.vehicles)
     if s.vehicle >= n:
         return "error:vehicle", f"no vehicle {s.vehicle}: the train has {n} (indices 0…{n - 1})"
@@ -45,6 +47,9 @@ def vehicle_sensor_target(s: SensorConfig, vs: VehicleSet) -> tuple[str, int] | 
     if model.n_dof == 0:
         return "error:dof", (f"vehicle {s.vehicle} is a moving-force model ({model.model}) without degrees of "
                              "freedom; only contact_force sensors apply")
+    point = model.output(s.dof)
+    if point is not None:
+        return "dof", vs.n_dof + vs.output_start[s.vehicle] + point
     try:
         return "dof", vs.dof_start[s.vehicle] + model.dof(s.dof)
     except KeyError as exc:

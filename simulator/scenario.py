@@ -20,6 +20,7 @@ from typing import Any, Literal, NoReturn
 from shm.config import ConfigError, bind, load_toml, param
 from shm.timebase import iso8601_to_ns
 from simulator.measurement_config import MeasurementConfig
+from simulator.seat_config import SeatConfig
 
 __all__ = [
     "SEVERITY_CAP",
@@ -45,8 +46,9 @@ BridgeQuantity = Literal["displacement", "acceleration", "rotation"]
 VehicleQuantity = Literal["displacement", "acceleration", "contact_force"]
 SensorQuantity = Literal["displacement", "acceleration", "rotation", "contact_force", "temperature"]
 VEHICLE_DOFS = ("body", "body_pitch", "bogie1", "bogie2", "bogie1_pitch", "bogie2_pitch")
-"""Vehicle DOF names besides ``axle1``, ``axle2``, … (``axleK``: the K-th axle of the vehicle) and, on an
-``articulated`` rake, ``bodyK``, ``bodyK_pitch``, ``bogieK``, ``bogieK_pitch`` (K = 1, 2, …)."""
+"""Vehicle DOF names besides ``axle1``, ``axle2``, … (``axleK``: the K-th axle of the vehicle), on an
+``articulated`` rake ``bodyK``, ``bodyK_pitch``, ``bogieK``, ``bogieK_pitch`` (K = 1, 2, …), and with seats
+``seatK`` (the K-th passenger) and the output point ``seatK_floor`` (the car-body floor under it)."""
 
 SEVERITY_CAP = 0.99
 """A growing damage zone's severity stops here (D = 1 would remove the stiffness altogether)."""
@@ -248,6 +250,8 @@ class VehicleConfig:
                                    doc="articulated: end bodies' centre of gravity from their pivot midpoint "
                                        "towards the rake end, m")
     instrumented: bool = param(True, doc="carries sensors and appears in TrainInfo with its parameters")
+    seats: tuple[SeatConfig, ...] = param((), doc="railcar_10dof, articulated: passengers on seats "
+                                                  "([[vehicles.seats]], simulator/vehicles/seats.py)")
 
     def _validate(self, err: Err) -> None:
         required = {
@@ -270,6 +274,19 @@ class VehicleConfig:
             if not abs(self.end_cg_offset_m) < 0.5 * self.bogie_spacing_m:
                 err("end_cg_offset_m", f"must lie within ±bogie_spacing_m/2 = ±{0.5 * self.bogie_spacing_m} m, "
                     f"got {self.end_cg_offset_m}")
+        if self.seats and self.model not in ("railcar_10dof", "articulated"):
+            err("seats", f"seats stand on the car bodies of railcar_10dof and articulated vehicles, not on "
+                f"model {self.model!r}")
+        bodies = int(self.cars or 0) if self.model == "articulated" else 1
+        for i, seat in enumerate(self.seats):
+            if seat.body > bodies:
+                err(f"seats[{i}].body", f"the vehicle has {bodies} car bod{'y' if bodies == 1 else 'ies'} "
+                    f"(1…{bodies}), got {seat.body}")
+            assert self.bogie_spacing_m is not None  # required by both models, checked above
+            if abs(seat.offset_ahead_m) > self.bogie_spacing_m:
+                # a car body overhangs its pivots by a fraction of the pivot spacing
+                err(f"seats[{i}].offset_ahead_m", f"must lie within ±bogie_spacing_m = ±{self.bogie_spacing_m} m "
+                    f"of the body centre, got {seat.offset_ahead_m}")
 
 
 @dataclass(frozen=True)
@@ -343,7 +360,7 @@ class SensorConfig:
     vehicle: int = param(0, ge=0, le=MAX_VEHICLES, doc="vehicle sensors: index in the train")
     dof: str | None = param(None, doc="vehicle sensors: body | body_pitch | bogie1 | bogie2 | bogie1_pitch | "
                                       "bogie2_pitch | axle1, axle2, … | (articulated) body1, body1_pitch, bogie3, … "
-                                      "(the model's DOF or axle)")
+                                      "| (seats) seat1, seat1_floor, … (the model's DOF, output point or axle)")
     snr_db: float | None = param(None, ge=MIN_SNR_DB, le=MAX_SNR_DB, doc="noise as a signal-to-noise ratio, dB")
     noise_std: float | None = param(None, ge=0.0, le=MAX_NOISE_STD,
                                     doc="noise as an absolute standard deviation, in the unit")
@@ -366,13 +383,14 @@ class SensorConfig:
         if self.snr_db is not None and self.noise_std is not None:
             err("noise_std", "give either snr_db or noise_std, not both")
         if self.dof is not None and self.dof not in VEHICLE_DOFS and not _numbered_dof(self.dof):
-            err("dof", f"must be one of {', '.join(VEHICLE_DOFS)}, axle1, axle2, … or (articulated) body1, "
-                f"body1_pitch, bogie3, …; got {self.dof!r}")
+            err("dof", f"must be one of {', '.join(VEHICLE_DOFS)}, axle1, axle2, …, (articulated) body1, "
+                f"body1_pitch, bogie3, … or (seats) seat1, seat1_floor, …; got {self.dof!r}")
 
 
 def _numbered_dof(dof: str) -> bool:
-    """``axleK``, ``bodyK``, ``bodyK_pitch``, ``bogieK``, ``bogieK_pitch`` with K >= 1."""
-    for stem, suffixes in (("axle", ("",)), ("body", ("", "_pitch")), ("bogie", ("", "_pitch"))):
+    """``axleK``, ``bodyK``, ``bodyK_pitch``, ``bogieK``, ``bogieK_pitch``, ``seatK``, ``seatK_floor`` with K >= 1."""
+    for stem, suffixes in (("axle", ("",)), ("body", ("", "_pitch")), ("bogie", ("", "_pitch")),
+                           ("seat", ("", "_floor"))):
         for suffix in suffixes:
             k = dof[len(stem):len(dof) - len(suffix)] if dof.startswith(stem) and dof.endswith(suffix) else ""
             if k.isdigit() and int(k) >= 1:

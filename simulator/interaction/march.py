@@ -100,6 +100,11 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     t = ((state.steps_out + np.arange(no)) * mr.dt_s).astype(np.float64)
     x_lead = np.asarray(inp.x_lead_m, dtype=float)
     axle_x = x_lead[:, None] - vs.axle_offsets_m[None, :]
+    if vs.output_rows.shape[0]:
+        # the vehicles' output points (the floor under a seat) after the DOFs: linear in q, so their
+        # accelerations are the same rows applied to q̈
+        qh = np.hstack([qh, qh @ vs.output_rows.T])
+        qddh = np.hstack([qddh, qddh @ vs.output_rows.T])
     resp = Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en,
                     iterations=its)
     last = StepRows._make(np.ascontiguousarray(a[-1:]) for a in rows) if nb else state.last_rows

@@ -77,7 +77,9 @@ class Response:
     bridge
         Bridge point responses, shape (nt, n_points), in the points' units.
     q, qdd
-        Vehicle DOF displacements (m, rad) and accelerations (m/s², rad/s²), shape (nt, m).
+        Vehicle DOF displacements (m, rad) and accelerations (m/s², rad/s²), shape (nt, m + p): the m DOFs, then
+        the p output points of the vehicles (``VehicleSet.output_rows``: the car-body floor under each seat, m
+        and m/s²; p = 0 without seats).
     contact_force_n
         Force of the rail on every axle, upward, shape (nt, n_axles), N (static value: the axle load).
     axle_x_m

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +30,14 @@ class VehicleSet:
         Every axle of the train, sorted, m (index = train axle index).
     vehicle_axles
         Train axle indices of each vehicle's axles, in the vehicle's own order.
+    vehicles
+        The placed vehicles.
+    output_rows
+        The vehicles' output points (``VehicleModel.output_rows``, e.g. the car-body floor under a seat) over
+        all vehicle DOFs, shape (p, n_dof): the solver's ``Response.q`` and ``qdd`` carry them in their columns
+        ``n_dof …`` (point ``i`` in column ``n_dof + i``).
+    output_start
+        First row of each vehicle's output points in ``output_rows``.
     """
 
     M: NDArray[np.float64]
@@ -46,6 +54,8 @@ class VehicleSet:
     axle_offsets_m: NDArray[np.float64]
     vehicle_axles: tuple[tuple[int, ...], ...]
     vehicles: tuple[PlacedVehicle, ...]
+    output_rows: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
+    output_start: tuple[int, ...] = ()
 
     @property
     def n_dof(self) -> int:
@@ -99,11 +109,17 @@ def stack_vehicles(vehicles: list[PlacedVehicle], *, coupler: tuple[float, float
                 f_ax.append(axle_index[(i, j)])
     veh_axles = tuple(tuple(axle_index[(i, j)] for j in range(len(v.model.axle_offsets_m)))
                       for i, v in enumerate(vehicles))
+    n_out = [len(v.model.output_names) for v in vehicles]
+    out_starts = np.concatenate([[0], np.cumsum(n_out)]).astype(int)
+    rows = np.zeros((int(out_starts[-1]), m))
+    for v, s, r in zip(vehicles, starts[:-1], out_starts[:-1], strict=False):
+        if n_out_v := len(v.model.output_names):
+            rows[r:r + n_out_v, s:s + v.model.n_dof] = v.model.output_rows
     return VehicleSet(
         M=M, C=C, K=K, gravity_n=g, dof_start=tuple(int(s) for s in starts[:-1]),
         contact_dofs=np.array(c_dof, dtype=np.int64), contact_offsets_m=np.array(c_off, dtype=float),
         contact_axles=np.array(c_ax, dtype=np.int64), force_loads_n=np.array(f_load, dtype=float),
         force_offsets_m=np.array(f_off, dtype=float), force_axles=np.array(f_ax, dtype=np.int64),
         axle_offsets_m=np.array(sorted(a[0] for a in axles), dtype=float), vehicle_axles=veh_axles,
-        vehicles=tuple(vehicles),
+        vehicles=tuple(vehicles), output_rows=rows, output_start=tuple(int(r) for r in out_starts[:-1]),
     )

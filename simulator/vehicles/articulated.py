@@ -28,6 +28,10 @@ axle1 … axle(2N+2)``. Static loads follow the lever rule: each body's weight `
 two bogies in inverse proportion to their distances from its centre of gravity; a bogie adds its own weight
 and each wheelset carries half its bogie's load plus its own weight.
 
+Passenger seats (``[[vehicles.seats]]``, :mod:`simulator.vehicles.seats`) stand on body ``body`` at
+``offset_ahead_m`` ahead of its pivot midpoint (on an end body with ``e ≠ 0`` that is ``offset_ahead_m − e``
+ahead of its centre of gravity); their DOFs follow the axles.
+
 The body-and-bogie topology is general (:func:`assemble`): a conventional car (a body on its own two bogies)
 is the special case with no shared bogie, which is how the power cars of a TGV set are modelled
 (``railcar_10dof`` vehicles before and after the rake; their vertical coupling to the rake is neglected, as
@@ -51,6 +55,7 @@ from dataclasses import dataclass
 
 from simulator.scenario import VehicleConfig
 from simulator.vehicles.models import VehicleModel, _Builder, _need
+from simulator.vehicles.seats import SeatMount, add_seats
 
 __all__ = ["BodySpec", "BogieSpec", "assemble", "build_articulated", "rake_specs"]
 
@@ -215,4 +220,16 @@ def build_articulated(cfg: VehicleConfig, *, mass_factor: float = 1.0) -> Vehicl
     if not mass_factor > 0:
         raise ValueError(f"mass_factor={mass_factor} must be > 0")
     bodies, bogies = rake_specs(cfg)
-    return assemble(bodies, bogies, model="articulated", mass_factor=mass_factor)
+    rake = assemble(bodies, bogies, model="articulated", mass_factor=mass_factor)
+    if not cfg.seats:
+        return rake
+    mounts = []
+    for s in cfg.seats:
+        if not 1 <= s.body <= len(bodies):
+            raise ValueError(f"a seat on body {s.body}, but the rake has {len(bodies)} bodies")
+        b = bodies[s.body - 1]
+        # the offset is from the pivot midpoint; ξ from the centre of gravity (offsets grow backward)
+        mid = 0.5 * (bogies[b.front_bogie].centre_m + bogies[b.rear_bogie].centre_m)
+        mounts.append(SeatMount(s, rake.dof(f"body{s.body}"), rake.dof(f"body{s.body}_pitch"),
+                                b.cg_m - mid + s.offset_ahead_m))
+    return add_seats(rake, mounts, mass_factor=mass_factor)

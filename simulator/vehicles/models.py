@@ -70,6 +70,12 @@ class VehicleModel:
         Weight carried by each moving-force axle (0 for others), N.
     front_xi_m
         ``ξ`` of the first axle (the vehicle centre is at ``ξ = 0``), m.
+    body_pitch
+        The first DOFs are a body's bounce and pitch (:meth:`body_point` uses both).
+    output_names, output_rows
+        Output points: named linear combinations of the DOFs that are read like DOFs (``seatK_floor``, the
+        car-body floor under seat K, :mod:`simulator.vehicles.seats`); ``output_rows`` has shape (p, m),
+        point ``i`` = ``output_rows[i] @ q``. Empty without seats.
     """
 
     model: str
@@ -83,17 +89,25 @@ class VehicleModel:
     axle_loads_n: tuple[float, ...]
     front_xi_m: float = 0.0
     body_pitch: bool = field(default=False)
+    output_names: tuple[str, ...] = ()
+    output_rows: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def n_dof(self) -> int:
         return len(self.dof_names)
 
     def dof(self, name: str) -> int:
-        """Index of DOF ``name``; ``KeyError`` names the available ones."""
+        """Index of DOF ``name``; ``KeyError`` names the available ones (and the output points)."""
         try:
             return self.dof_names.index(name)
         except ValueError:
-            raise KeyError(f"model {self.model!r} has no dof {name!r}; it has: {', '.join(self.dof_names)}") from None
+            outputs = f" and the output points {', '.join(self.output_names)}" if self.output_names else ""
+            raise KeyError(f"model {self.model!r} has no dof {name!r}; it has: {', '.join(self.dof_names)}"
+                           f"{outputs}") from None
+
+    def output(self, name: str) -> int | None:
+        """Index of output point ``name`` in ``output_names``, ``None`` when the model has no such point."""
+        return self.output_names.index(name) if name in self.output_names else None
 
     def body_point(self, offset_m: float) -> NDArray[np.float64]:
         """Coefficients mapping ``q`` to the body's vertical displacement at ``offset_m`` behind the first axle."""
@@ -223,8 +237,14 @@ def build_vehicle(cfg: VehicleConfig, *, mass_factor: float = 1.0) -> VehicleMod
                 b.mass(f"axle{n_axle}", _need(cfg, "wheelset_mass_kg") * mf)
                 b.spring(b.point(bogie, xw, f"{bogie}_pitch"), b.point(f"axle{n_axle}"), k1, c1)
         offsets = (0.0, wb, bs, bs + wb)
-        return VehicleModel("railcar_10dof", tuple(names), b.M, b.C, b.K, b.gravity(), offsets, (6, 7, 8, 9),
-                            (0.0,) * 4, front_xi_m=0.5 * (bs + wb), body_pitch=True)
+        car = VehicleModel("railcar_10dof", tuple(names), b.M, b.C, b.K, b.gravity(), offsets, (6, 7, 8, 9),
+                           (0.0,) * 4, front_xi_m=0.5 * (bs + wb), body_pitch=True)
+        if not cfg.seats:
+            return car
+        from simulator.vehicles.seats import SeatMount, add_seats  # it builds on this module
+
+        # the body's centre of gravity is its centre: the seat's offset is its ξ
+        return add_seats(car, [SeatMount(s, 0, 1, s.offset_ahead_m) for s in cfg.seats], mass_factor=mf)
     if cfg.model == "articulated":
         from simulator.vehicles.articulated import build_articulated  # it builds on this module
 
