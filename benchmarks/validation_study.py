@@ -137,8 +137,10 @@ class Env:
     seed_offset: int = 0
 
 
-def _features(bundle: Any) -> dict[str, Any]:
-    out: dict[str, Any] = {"speed": float(bundle.truth.operational["speed_mps"])}
+def _features(simulated: Any) -> dict[str, Any]:
+    """The methods' features of one simulated pass (its bundle), and its true speed (from its truth)."""
+    bundle = simulated.bundle
+    out: dict[str, Any] = {"speed": float(simulated.truth.operational["speed_mps"])}
     for key, fn in (
         ("cwt_contact", lambda: cwt_features(bundle, sensor="body0")),
         ("cwt_body", lambda: cwt_features(bundle, sensor="body0", contact=False)),
@@ -166,7 +168,7 @@ def _ok(x: Any) -> bool:
 
 def run_env(env: Env) -> dict[str, Any]:
     """Simulate, extract and score every pass of one environment; returns the per-pass indices."""
-    from simulator.run import simulate_pass
+    from simulator.run import simulate_pass_with_truth
 
     warnings.simplefilter("ignore", RuntimeWarning)
     warm_up()
@@ -175,7 +177,7 @@ def run_env(env: Env) -> dict[str, Any]:
 
     def passes(damage: tuple[float, float] | None, n: int, seed: int) -> list[dict[str, Any]]:
         sc = scenario(track=env.track, snr_db=env.snr_db, speed_mps=env.speed_mps, seed=seed, damage=damage)
-        return [_features(simulate_pass(sc, pass_index=k)) for k in range(n)]
+        return [_features(simulate_pass_with_truth(sc, pass_index=k)) for k in range(n)]
 
     base = passes(None, env.n_baseline, seed_base)
     test_h = passes(None, env.n_healthy, seed_base + 100)

@@ -24,7 +24,7 @@ from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
-from shm.bundle import Bundle
+from shm.bundle import BundleWithTruth
 
 __all__ = ["DemoRecordings", "default_pipeline_path", "default_scenario_path", "make_recordings", "run_demo"]
 
@@ -62,21 +62,22 @@ def make_recordings(rec_dir: Path, *, scenario: Any = None, site: str = "demo", 
     loss ``severity`` over 36-48 % of the bridge length, starting at ``onset_ns``.
     """
     from shm.io.mcap_write import write_bundles
-    from simulator.run import simulate_passes
+    from simulator.run import simulate_passes_with_truth
     from simulator.scenario import DamageZone, load_scenario
 
     scen = scenario if scenario is not None else load_scenario(default_scenario_path())
     rec_dir.mkdir(parents=True, exist_ok=True)
     base_rec = rec_dir / "healthy-baseline.mcap"
-    write_bundles(base_rec, simulate_passes(scen, count=baseline_passes), site=site)
+    # the recordings carry the truth on its own channel, as `shm simulate` writes them; the monitor never reads it
+    write_bundles(base_rec, simulate_passes_with_truth(scen, count=baseline_passes), site=site)
     zone = DamageZone(x_start_m=0.36 * scen.bridge.length_m, x_end_m=0.48 * scen.bridge.length_m,
                       severity=severity)
     damaged = dataclasses.replace(scen, bridge=dataclasses.replace(scen.bridge, damage=(zone,)),
                                   passes=dataclasses.replace(scen.passes, seed=scen.passes.seed + 1000))
     healthy = dataclasses.replace(scen, passes=dataclasses.replace(scen.passes, seed=scen.passes.seed + 500))
-    day: list[Bundle] = list(simulate_passes(healthy, count=healthy_passes))
-    onset_ns = max(r.end_ns for r in day[-1].records.values()) + 5_000_000_000 if day else 0
-    day += list(simulate_passes(damaged, count=damaged_passes, t_start_ns=onset_ns))
+    day: list[BundleWithTruth] = list(simulate_passes_with_truth(healthy, count=healthy_passes))
+    onset_ns = max(r.end_ns for r in day[-1].bundle.records.values()) + 5_000_000_000 if day else 0
+    day += list(simulate_passes_with_truth(damaged, count=damaged_passes, t_start_ns=onset_ns))
     day_rec = rec_dir / "monitoring-day.mcap"
     write_bundles(day_rec, day, site=site)
     return DemoRecordings(base_rec, day_rec, zone, onset_ns, len(day))

@@ -14,7 +14,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from pipelines.items import Inbound
-from shm.bundle import Bundle
+from shm.bundle import Bundle, BundleWithTruth
 from shm.io.codec import decode
 from shm.io.framing import BundleEncoder, WireMessage
 from shm.meta import AxleEvent, BridgeInfo, Odometry, SensorInfo, TrainInfo, VehicleInfo
@@ -81,8 +81,9 @@ def synthetic_passes(deck_amps_mps2: Sequence[float], *, gap_s: float = 3.0, t0_
     return out
 
 
-def wire_messages(bundles: Iterable[Bundle], *, site: str = "demo", block_s: float = 0.25) -> list[WireMessage]:
-    """The encoded messages of ``bundles`` in log-time order."""
+def wire_messages(bundles: Iterable[Bundle | BundleWithTruth], *, site: str = "demo",
+                  block_s: float = 0.25) -> list[WireMessage]:
+    """The encoded messages of ``bundles`` (with the truth of those that carry it beside them) in log-time order."""
     enc = BundleEncoder(site=site, block_s=block_s)
     out: list[WireMessage] = []
     for b in bundles:
@@ -95,6 +96,7 @@ def decode_wire(m: WireMessage) -> Inbound:
     return Inbound(m.topic, decode(m.schema.name, m.data))
 
 
-def messages(bundles: Iterable[Bundle], *, site: str = "demo", block_s: float = 0.25) -> list[Inbound]:
+def messages(bundles: Iterable[Bundle | BundleWithTruth], *, site: str = "demo",
+             block_s: float = 0.25) -> list[Inbound]:
     """Decoded :class:`Inbound` items of ``bundles`` in log-time order."""
     return [decode_wire(m) for m in wire_messages(bundles, site=site, block_s=block_s)]

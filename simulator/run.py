@@ -1,5 +1,10 @@
 """Run a scenario: one :class:`shm.bundle.Bundle` per pass of the train over the bridge.
 
+:func:`simulate_pass` / :func:`simulate_passes` return the measurements alone (what a method is given);
+:func:`pass_truth` is the simulation truth of a pass, made from the scenario without simulating, and
+:func:`simulate_pass_with_truth` / :func:`simulate_passes_with_truth` return both, side by side
+(:class:`shm.bundle.BundleWithTruth`), for writing recordings and for validation.
+
 Conventions
 -----------
 - Time: t = 0 at the first sample of a pass; ``Record.t0_ns`` is the absolute pass start.
@@ -46,7 +51,7 @@ from typing import TYPE_CHECKING, Literal, cast
 
 import numpy as np
 
-from shm.bundle import Bundle
+from shm.bundle import Bundle, BundleWithTruth
 from shm.config import ConfigError
 from shm.meta import AxleEvent, BridgeInfo, Odometry, SensorInfo, TrainInfo, Truth, VehicleInfo
 from shm.record import QUANTITY_UNITS, Record
@@ -84,7 +89,8 @@ from simulator.trains import place_vehicles
 if TYPE_CHECKING:
     from simulator.irregularity import Profile
 
-__all__ = ["Operational", "PassSetup", "operational", "prepare_pass", "simulate_pass", "simulate_passes"]
+__all__ = ["Operational", "PassSetup", "operational", "pass_truth", "prepare_pass", "simulate_pass",
+           "simulate_pass_with_truth", "simulate_passes", "simulate_passes_with_truth"]
 
 STEPS_PER_PERIOD = 20
 """Default dt is at most 1/(20 f_max) of the highest frequency kept (bridge and vehicles)."""
@@ -553,8 +559,8 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
     -------
     shm.bundle.Bundle
         One record per scenario sensor (resampled to its ``fs_hz`` with noise and sensor errors), odometry, axle
-        events, bridge and train metadata as published (no damage) and the truth (scenario, damage active in this
-        pass, seed, operational values).
+        events, bridge and train metadata as published (no damage). The truth of the pass is
+        :func:`pass_truth` (or :func:`simulate_pass_with_truth` for both).
     """
     run_start = t_start_ns if run_start_ns is None else run_start_ns
     setup = prepare_pass(scenario, pass_index)
@@ -574,16 +580,32 @@ def simulate_pass(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 
                                  jitter_s=e.axle_event_jitter_s, miss_rate=e.axle_event_miss_rate,
                                  extra_rate=e.axle_event_extra_rate, n_axles=len(setup.vehicles.axle_offsets_m),
                                  n_spans=len(scenario.bridge.spans_m))
+    return Bundle(records=records, odometry=odo, axle_events=events, bridge=_bridge_info(scenario, setup, b_sensors),
+                  train=_train_info(scenario, setup, v_sensors, pass_index))
+
+
+def pass_truth(scenario: Scenario, pass_index: int = 0) -> Truth:
+    """The simulation truth of pass ``pass_index``: run id, seed, the scenario, the damage active in the pass
+    (zones at their severity in it, and damaged supports) and its operational values (:func:`operational`).
+
+    Made from the scenario alone (no time stepping), so it equals what :func:`simulate_pass` simulated.
+    """
     cfg = scenario.bridge.at_pass(pass_index)
     damage = tuple({"x_start_m": z_.x_start_m, "x_end_m": z_.x_end_m, "severity": z_.severity} for z_ in cfg.damage)
     damage += tuple({"support": float(i), "severity": float(s)} for i, s in enumerate(cfg.support_damage) if s > 0)
-    truth = Truth(run_id=run_id(scenario),
-                  seed=scenario.passes.seed, scenario=dataclasses.asdict(scenario), damage=damage,
-                  pass_index=pass_index,
-                  operational={"speed_mps": setup.op.speed_mps, "mass_factor": setup.op.mass_factor,
-                               "temperature_c": setup.op.temperature_c})
-    return Bundle(records=records, odometry=odo, axle_events=events, bridge=_bridge_info(scenario, setup, b_sensors),
-                  train=_train_info(scenario, setup, v_sensors, pass_index), truth=truth)
+    op = operational(scenario, pass_index)
+    return Truth(run_id=run_id(scenario), seed=scenario.passes.seed, scenario=dataclasses.asdict(scenario),
+                 damage=damage, pass_index=pass_index,
+                 operational={"speed_mps": op.speed_mps, "mass_factor": op.mass_factor,
+                              "temperature_c": op.temperature_c})
+
+
+def simulate_pass_with_truth(scenario: Scenario, *, pass_index: int = 0, t_start_ns: int = 0,
+                             run_start_ns: int | None = None, progress: bool = False) -> BundleWithTruth:
+    """:func:`simulate_pass` (same arguments) and :func:`pass_truth` of the pass, side by side."""
+    bundle = simulate_pass(scenario, pass_index=pass_index, t_start_ns=t_start_ns, run_start_ns=run_start_ns,
+                           progress=progress)
+    return BundleWithTruth(bundle, pass_truth(scenario, pass_index))
 
 
 def simulate_passes(scenario: Scenario, *, count: int | None = None, t_start_ns: int | None = None,
@@ -612,3 +634,11 @@ def simulate_passes(scenario: Scenario, *, count: int | None = None, t_start_ns:
         end = max([r.end_ns for r in b.records.values() if r.quantity != "temperature"] + ends)
         t0 = max(end + int(round(gap * NS_PER_S)), max([r.end_ns for r in b.records.values()] + ends))
         yield b
+
+
+def simulate_passes_with_truth(scenario: Scenario, *, count: int | None = None, t_start_ns: int | None = None,
+                               gap_s: float | None = None, progress: bool = False) -> Iterator[BundleWithTruth]:
+    """The passes of :func:`simulate_passes` (same arguments), each with its :func:`pass_truth`."""
+    for k, b in enumerate(simulate_passes(scenario, count=count, t_start_ns=t_start_ns, gap_s=gap_s,
+                                          progress=progress)):
+        yield BundleWithTruth(b, pass_truth(scenario, k))

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from shm.io.mcap_write import McapWriter, WriteReport, write_bundles
     from shm.io.messages import Alarm, OdometryBlock, Result, SampleBlock
     from shm.io.quality import QualityTracker, StreamQuality
-    from shm.io.reader import load_recording, read_bundle, read_bundles, read_frames
+    from shm.io.reader import load_recording, read_bundle, read_bundles, read_bundles_with_truth, read_frames
     from shm.io.schemas import SCHEMAS, MessageSchema
     from shm.io.summary import RecordingSummary, format_summary, summarize
     from shm.io.topics import key_matches, parse_topic
@@ -33,7 +33,8 @@ _WHERE = {
     "McapWriter": "mcap_write", "WriteReport": "mcap_write", "write_bundles": "mcap_write",
     "Alarm": "messages", "OdometryBlock": "messages", "Result": "messages", "SampleBlock": "messages",
     "QualityTracker": "quality", "StreamQuality": "quality",
-    "load_recording": "reader", "read_bundle": "reader", "read_bundles": "reader", "read_frames": "reader",
+    "load_recording": "reader", "read_bundle": "reader", "read_bundles": "reader",
+    "read_bundles_with_truth": "reader", "read_frames": "reader",
     "SCHEMAS": "schemas", "MessageSchema": "schemas",
     "RecordingSummary": "summary", "format_summary": "summary", "summarize": "summary",
     "key_matches": "topics", "parse_topic": "topics",
@@ -68,6 +69,7 @@ __all__ = [
     "parse_topic",
     "read_bundle",
     "read_bundles",
+    "read_bundles_with_truth",
     "read_frames",
     "summarize",
     "write_bundles",

@@ -1,9 +1,10 @@
 """Bundles to wire messages: blocks, topics, sequence numbers and log times.
 
-A :class:`BundleEncoder` turns each :class:`~shm.bundle.Bundle` (one pass) into the time-ordered
-messages a live system would publish: sample blocks of ``block_s`` seconds per sensor, odometry
-blocks, one message per axle event, the truth of the pass, and the asset metadata whenever it
-changes (always in the first bundle). Sequence numbers continue across bundles per topic, so a
+A :class:`BundleEncoder` turns each :class:`~shm.bundle.Bundle` (one pass), or a
+:class:`~shm.bundle.BundleWithTruth`, into the time-ordered messages a live system would publish:
+sample blocks of ``block_s`` seconds per sensor, odometry blocks, one message per axle event, the
+truth of the pass (when given beside the bundle), and the asset metadata whenever it changes (always
+in the first bundle). Sequence numbers continue across bundles per topic, so a
 reader tells a lost block (a sequence gap) from the pause between two passes (a time gap with
 consecutive sequence numbers).
 
@@ -19,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 
-from shm.bundle import Bundle
+from shm.bundle import Bundle, BundleWithTruth
 from shm.io.codec import Message, encode
 from shm.io.messages import OdometryBlock, SampleBlock
 from shm.io.schemas import MessageSchema
@@ -104,8 +105,9 @@ class BundleEncoder:
         schema, data = encode(msg)
         return WireMessage(topic, schema, int(log_time_ns), data, seq)
 
-    def messages(self, bundle: Bundle) -> list[WireMessage]:
-        """All messages of one bundle, sorted by log time (stable)."""
+    def messages(self, item: Bundle | BundleWithTruth) -> list[WireMessage]:
+        """All messages of one bundle (and of its truth, if given), sorted by log time (stable)."""
+        bundle, truth = (item.bundle, item.truth) if isinstance(item, BundleWithTruth) else (item, None)
         out: list[WireMessage] = []
         t_start = _bundle_start_ns(bundle)
         bridge = bundle.bridge
@@ -117,8 +119,8 @@ class BundleEncoder:
             if self._latched.get(topic) != m.data:  # metadata is sent when it changes
                 self._latched[topic] = m.data
                 out.append(m)
-        if bundle.truth is not None:
-            out.append(self._msg(truth_topic(self.site, bundle.truth.run_id), bundle.truth, t_start))
+        if truth is not None:
+            out.append(self._msg(truth_topic(self.site, truth.run_id), truth, t_start))
         bridge_sensors = {s.name for s in bridge.sensors}
         train_sensors = {s.name for s in bundle.train.sensors} if bundle.train else set()
         for name, rec in bundle.records.items():

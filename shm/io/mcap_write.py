@@ -23,7 +23,7 @@ from typing import Literal
 from mcap.writer import CompressionType, Writer
 
 from shm import __version__
-from shm.bundle import Bundle
+from shm.bundle import Bundle, BundleWithTruth
 from shm.io.framing import BundleEncoder, WireMessage
 from shm.io.schemas import MessageSchema
 
@@ -161,8 +161,9 @@ class McapWriter:
         self.close()
 
 
-def write_bundles(path: str | os.PathLike[str], bundles: Iterable[Bundle], *, site: str, block_s: float = 0.5,
-                  dtype: Literal["float64", "float32"] = "float64", chunk_size: int = DEFAULT_CHUNK_SIZE,
+def write_bundles(path: str | os.PathLike[str], bundles: Iterable[Bundle | BundleWithTruth], *, site: str,
+                  block_s: float = 0.5, dtype: Literal["float64", "float32"] = "float64",
+                  chunk_size: int = DEFAULT_CHUNK_SIZE,
                   compression: Literal["zstd", "lz4", "none"] = "zstd") -> WriteReport:
     """Write bundles (e.g. simulated passes) to an MCAP file, one topic per sensor.
 
@@ -171,7 +172,8 @@ def write_bundles(path: str | os.PathLike[str], bundles: Iterable[Bundle], *, si
     path
         Output file.
     bundles
-        Passes in time order; consumed lazily.
+        Passes in time order; consumed lazily. The truth of a :class:`~shm.bundle.BundleWithTruth` is
+        written to the run's truth channel.
     site
         Site name used in topics.
     block_s

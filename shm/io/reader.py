@@ -3,6 +3,8 @@
 - :func:`read_bundle`: the whole recording (or a time window) as one :class:`~shm.bundle.Bundle`;
   pauses between passes are filled with NaN.
 - :func:`read_bundles`: one bundle per pass (contiguous stretch of data).
+- :func:`read_bundles_with_truth`: the same passes, each with the simulation truth recorded for it
+  (:class:`~shm.bundle.BundleWithTruth`); the bundles themselves never hold truth.
 - :func:`read_frames`: one :class:`pandas.DataFrame` per sensor, plus odometry, axle events,
   results and alarms.
 
@@ -22,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from shm.bundle import Bundle
+from shm.bundle import Bundle, BundleWithTruth
 from shm.io.codec import decode
 from shm.io.errors import DecodeError
 from shm.io.mcap_read import McapReader, ScanReport
@@ -38,7 +40,7 @@ from shm.timebase import NS_PER_S
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["Recording", "load_recording", "read_bundle", "read_bundles", "read_frames"]
+__all__ = ["Recording", "load_recording", "read_bundle", "read_bundles", "read_bundles_with_truth", "read_frames"]
 
 log = logging.getLogger(__name__)
 
@@ -298,7 +300,7 @@ def _window(r: Record, start_ns: int | None, end_ns: int | None) -> Record:
 
 
 def read_bundle(path: str | os.PathLike[str], *, topics: Sequence[str] | None = None, start_ns: int | None = None,
-                end_ns: int | None = None, include_truth: bool = False, skip_corrupt: bool = False) -> Bundle:
+                end_ns: int | None = None, skip_corrupt: bool = False) -> Bundle:
     """The recording (or the window ``[start_ns, end_ns)``) as one bundle.
 
     Parameters
@@ -309,8 +311,6 @@ def read_bundle(path: str | os.PathLike[str], *, topics: Sequence[str] | None = 
         Sensor names, topics or key expressions to read (default: all). Asset metadata is always read.
     start_ns, end_ns
         Time window on sample times, ns.
-    include_truth
-        Read the simulation truth (the last truth message of the window) into ``Bundle.truth``.
     skip_corrupt
         Skip corrupt chunks instead of raising :class:`~shm.io.errors.CorruptFileError`.
 
@@ -328,8 +328,7 @@ def read_bundle(path: str | os.PathLike[str], *, topics: Sequence[str] | None = 
     ValueError
         Pauses so long that NaN filling would dwarf the data (use :func:`read_bundles`).
     """
-    rec = load_recording(path, topics=topics, start_ns=start_ns, end_ns=end_ns, include_truth=include_truth,
-                         skip_corrupt=skip_corrupt)
+    rec = load_recording(path, topics=topics, start_ns=start_ns, end_ns=end_ns, skip_corrupt=skip_corrupt)
     records = {}
     for s in rec.streams.values():
         runs = _runs(s)
@@ -339,22 +338,38 @@ def read_bundle(path: str | os.PathLike[str], *, topics: Sequence[str] | None = 
     hi = (1 << 63) - 1 if end_ns is None else end_ns
     odo = next((o for blocks in rec.odometry.values() if (o := _odometry(blocks, lo, hi)) is not None), None)
     t_end = hi if end_ns is not None else (rec.log_range_ns[1] if rec.log_range_ns else 0)
-    truth = _latest(rec.truths, t_end) if include_truth else None
     return Bundle(records, odo, tuple(sorted(rec.axle_events, key=lambda e: e.t_ns)), _bridge(rec, t_end),
-                  _latest(rec.trains, t_end), truth)
+                  _latest(rec.trains, t_end))
 
 
 def read_bundles(path: str | os.PathLike[str], *, topics: Sequence[str] | None = None, start_ns: int | None = None,
-                 end_ns: int | None = None, include_truth: bool = False, skip_corrupt: bool = False,
-                 split_gap_s: float = 1.0) -> list[Bundle]:
+                 end_ns: int | None = None, skip_corrupt: bool = False, split_gap_s: float = 1.0) -> list[Bundle]:
     """One bundle per pass: stretches of data separated by pauses longer than ``split_gap_s``.
 
     Parameters are those of :func:`read_bundle`; a pause is a time during which no sensor stream
-    has data. Odometry, axle events and truth (if asked for) go to the nearest pass (pauses are
-    split at their middle).
+    has data. Odometry and axle events go to the nearest pass (pauses are split at their middle).
+    The truth channels are not read (:func:`read_bundles_with_truth` reads them).
     """
-    rec = load_recording(path, topics=topics, start_ns=start_ns, end_ns=end_ns, include_truth=include_truth,
+    rec = load_recording(path, topics=topics, start_ns=start_ns, end_ns=end_ns, skip_corrupt=skip_corrupt)
+    return [b for b, _ in _passes(rec, start_ns, end_ns, split_gap_s)]
+
+
+def read_bundles_with_truth(path: str | os.PathLike[str], *, topics: Sequence[str] | None = None,
+                            start_ns: int | None = None, end_ns: int | None = None, skip_corrupt: bool = False,
+                            split_gap_s: float = 1.0) -> list[BundleWithTruth]:
+    """The passes of :func:`read_bundles`, each with its simulation truth beside it (for validation).
+
+    A pass's truth is the last truth message logged within it (the pauses split at their middle), or
+    ``None`` when there is none (measured data). The bundles are those :func:`read_bundles` returns.
+    """
+    rec = load_recording(path, topics=topics, start_ns=start_ns, end_ns=end_ns, include_truth=True,
                          skip_corrupt=skip_corrupt)
+    return [BundleWithTruth(b, t) for b, t in _passes(rec, start_ns, end_ns, split_gap_s)]
+
+
+def _passes(rec: Recording, start_ns: int | None, end_ns: int | None,
+            split_gap_s: float) -> list[tuple[Bundle, Truth | None]]:
+    """One ``(bundle, truth)`` per pass of a decoded recording (``truth`` from ``rec.truths``, if read)."""
     runs = {t: _runs(s) for t, s in rec.streams.items()}
     spans = sorted((a, b) for rr in runs.values() for a, b, _ in rr)
     gap_ns = int(split_gap_s * NS_PER_S)
@@ -364,7 +379,7 @@ def read_bundles(path: str | os.PathLike[str], *, topics: Sequence[str] | None =
             merged[-1][1] = max(merged[-1][1], b)
         else:
             merged.append([a, b])
-    out = []
+    out: list[tuple[Bundle, Truth | None]] = []
     big = 1 << 62
     for k, (a, b) in enumerate(merged):
         # odometry, events and truth belong to the nearest pass: split the pauses at their middle
@@ -377,11 +392,8 @@ def read_bundles(path: str | os.PathLike[str], *, topics: Sequence[str] | None =
                 records[rec.streams[t].name] = _window(_record(rec.streams[t], inside, rec.path), start_ns, end_ns)
         odo = next((o for blocks in rec.odometry.values() if (o := _odometry(blocks, lo_k, hi_k)) is not None), None)
         events = tuple(sorted((e for e in rec.axle_events if lo_k <= e.t_ns < hi_k), key=lambda e: e.t_ns))
-        truth = None
-        if include_truth:
-            ts = [m for lt, m in rec.truths if lo_k <= lt < hi_k]
-            truth = ts[-1] if ts else None
-        out.append(Bundle(records, odo, events, _bridge(rec, b), _latest(rec.trains, b), truth))
+        ts = [m for lt, m in rec.truths if lo_k <= lt < hi_k]
+        out.append((Bundle(records, odo, events, _bridge(rec, b), _latest(rec.trains, b)), ts[-1] if ts else None))
     return out
 
 

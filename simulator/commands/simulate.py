@@ -1,6 +1,7 @@
 """``shm simulate SCENARIO.toml [--out FILE.mcap] [--publish] [--rate 1.0|max] [--passes N] [--start ISO8601]``.
 
-Runs the simulator pass by pass (:func:`simulator.run.simulate_passes`) and streams its output:
+Runs the simulator pass by pass (:func:`simulator.run.simulate_passes_with_truth`) and streams its output,
+the measurements and the truth of every pass:
 to an MCAP file (``--out``) and/or over Zenoh (``--publish``, paced at real time × ``--rate``).
 Both get the same bytes from one :class:`shm.io.BundleEncoder`. The Zenoh publisher is the
 ``zenoh`` sink of the ``shm.sinks`` entry-point group, so this module never imports ``pipelines``.
@@ -109,7 +110,7 @@ def _run(args: argparse.Namespace) -> int:
 def _stream(args: argparse.Namespace, scenario: Any, encoder: Any, rate: Any, writer: Any, stop: type[_Stop]) -> int:
     from shm.io.pacing import Pacer
     from shm.io.sinks import load_sink
-    from simulator.run import simulate_passes
+    from simulator.run import simulate_passes_with_truth
 
     sink: Any = None
     passes = 0
@@ -123,11 +124,11 @@ def _stream(args: argparse.Namespace, scenario: Any, encoder: Any, rate: Any, wr
             except LookupError as exc:
                 raise CommandError(str(exc)) from None
         pacer = Pacer(rate if sink is not None else None)
-        for bundle in simulate_passes(scenario, count=args.passes, t_start_ns=args.start_ns,
-                                      progress=not args.no_progress):
+        for simulated in simulate_passes_with_truth(scenario, count=args.passes, t_start_ns=args.start_ns,
+                                                    progress=not args.no_progress):
             if stop.requested:
                 break
-            msgs = encoder.messages(bundle)
+            msgs = encoder.messages(simulated)  # the measurements, and the truth on its own channel
             if sink is not None and hasattr(sink, "prepare"):
                 sink.prepare(sorted({m.topic for m in msgs}))
             for m in msgs:

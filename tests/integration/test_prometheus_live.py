@@ -63,22 +63,22 @@ name = "if"
 def _day(folder: Path) -> tuple[Path, Path]:
     """Healthy passes (the baseline), and a day: 1 healthy, 2 damaged, 2 after a repair."""
     from shm.io.mcap_write import write_bundles
-    from simulator.run import simulate_passes
+    from simulator.run import simulate_passes_with_truth
     from simulator.scenario import DamageZone, load_scenario
 
     scen = load_scenario(default_scenario_path())
     healthy = folder / "healthy.mcap"
-    write_bundles(healthy, simulate_passes(scen, count=5), site="yard")
+    write_bundles(healthy, simulate_passes_with_truth(scen, count=5), site="yard")
     zone = DamageZone(x_start_m=9.0, x_end_m=12.0, severity=0.3)
     damaged = dataclasses.replace(scen, bridge=dataclasses.replace(scen.bridge, damage=(zone,)))
 
     def seeded(s: Any, seed: int) -> Any:
         return dataclasses.replace(s, passes=dataclasses.replace(s.passes, seed=seed))
 
-    day = list(simulate_passes(seeded(scen, 501), count=1))
+    day = list(simulate_passes_with_truth(seeded(scen, 501), count=1))
     for part, n in ((seeded(damaged, 1001), 2), (seeded(scen, 1501), 2)):
-        t0 = max(r.end_ns for r in day[-1].records.values()) + 2_000_000_000
-        day += list(simulate_passes(part, count=n, t_start_ns=t0))
+        t0 = max(r.end_ns for r in day[-1].bundle.records.values()) + 2_000_000_000
+        day += list(simulate_passes_with_truth(part, count=n, t_start_ns=t0))
     write_bundles(folder / "day.mcap", day, site="yard")
     return healthy, folder / "day.mcap"
 

@@ -48,7 +48,7 @@ def test_sample_writes_the_sampler_files_and_three_draws_simulate(tmp_path: Path
         mcap = tmp_path / f"{i}.mcap"
         r = _shm("simulate", str(out / name), "--out", str(mcap), "--passes", "1", "--no-progress", cwd=tmp_path)
         assert r.returncode == 0, r.stderr
-        bundles = read_bundles(mcap, include_truth=True)
+        bundles = read_bundles(mcap)
         assert len(bundles) == 1
         assert bundles[0].bridge.bridge_id == draws[i].summary["bridge_id"]
         assert set(bundles[0].records) == {s["name"] for s in draws[i].scenario["sensors"]}

@@ -1,6 +1,6 @@
 """``shm simulate``: MCAP output, and the bytes published over Zenoh are the bytes written to MCAP.
 
-Oracle: the simulator's own bundles (``simulator.run.simulate_passes``, called in-process) for the
+Oracle: the simulator's own passes (``simulator.run.simulate_passes_with_truth``, called in-process) for the
 file content; the ``--out`` file for what a recorder receives from ``--publish``.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pipelines.transport.testing import Proc, free_port, shm_command, tcp
-from shm.io import McapReader, read_bundles
+from shm.io import McapReader, read_bundles_with_truth
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(120)]
 
@@ -35,15 +35,16 @@ def test_simulate_to_mcap_matches_the_simulator_bundles(tmp_path: Path) -> None:
     p = Proc([*shm_command(), "simulate", str(SCENARIO), "--out", str(out), "--passes", "2", "--no-progress"],
              tmp_path, "simulate")
     assert p.wait(90) == 0, p.stderr
-    expected = list(run.simulate_passes(load_scenario(SCENARIO), count=2))
-    got = read_bundles(out, include_truth=True)
+    expected = list(run.simulate_passes_with_truth(load_scenario(SCENARIO), count=2))
+    got = read_bundles_with_truth(out)
     assert len(got) == 2
-    for e, g in zip(expected, got, strict=True):
+    for e_t, g_t in zip(expected, got, strict=True):
+        e, g = e_t.bundle, g_t.bundle
         assert set(g.records) == set(e.records)
         for name, r in e.records.items():
             assert g.records[name].t0_ns == r.t0_ns
             np.testing.assert_array_equal(g.records[name].samples, r.samples)
-        assert g.truth is not None and g.truth.pass_index == e.truth.pass_index
+        assert g_t.truth is not None and e_t.truth is not None and g_t.truth.pass_index == e_t.truth.pass_index
         assert g.bridge == e.bridge and g.train == e.train
         assert g.axle_events == e.axle_events
 

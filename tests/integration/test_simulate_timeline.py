@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from shm.io import McapReader, read_bundles
+from shm.io import McapReader, read_bundles, read_bundles_with_truth
 from shm.timebase import NS_PER_S, iso8601_to_ns, ns_to_iso8601
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(120)]
@@ -83,7 +83,8 @@ def test_start_and_onset_make_one_timeline_with_damage_from_the_onset(tmp_path: 
     first = tmp_path / "morning.mcap"
     p = _simulate(shm_exe, scen, first, "--start", start)
     assert p.returncode == 0, p.stderr
-    day = read_bundles(first, include_truth=True)
+    day_with_truth = read_bundles_with_truth(first)
+    day = [p.bundle for p in day_with_truth]
     assert len(day) == COUNT
     t0 = [b.records["acc"].t0_ns for b in day]
     assert t0[0] == iso8601_to_ns(start)  # absolute time, not t = 0
@@ -91,25 +92,25 @@ def test_start_and_onset_make_one_timeline_with_damage_from_the_onset(tmp_path: 
         prev_end = max(r.end_ns for r in day[k - 1].records.values() if r.quantity != "temperature")
         assert t0[k] - prev_end == round(GAP_S * NS_PER_S)
         assert t0[k] >= day[k - 1].records["temp"].end_ns
-    for k, b in enumerate(day):
-        assert b.truth is not None and b.truth.pass_index == k
+    for k, (b, truth) in enumerate((p.bundle, p.truth) for p in day_with_truth):
+        assert truth is not None and truth.pass_index == k
         if k < ONSET:
-            assert b.truth.damage == ()
+            assert truth.damage == ()
         else:
-            (zone,) = b.truth.damage
+            (zone,) = truth.damage
             assert zone["severity"] == pytest.approx(0.1 + 0.05 * (k - ONSET))
         assert all(e.t_ns >= t0[k] for e in b.axle_events)
         # operational variables on the stream: the weighed load and the bridge temperature
         assert b.train is not None and b.train.vehicles[0].parameters["measured_load_n"] > 0
         temp = b.records["temp"]
         assert (temp.quantity, temp.unit) == ("temperature", "degC")
-        assert abs(float(temp.samples.mean()) - b.truth.operational["temperature_c"]) < 0.5
+        assert abs(float(temp.samples.mean()) - truth.operational["temperature_c"]) < 0.5
     # a second recording starting where the first one's pauses would put its next pass continues the timeline
     end = day[-1].records["acc"].end_ns + round(GAP_S * NS_PER_S)
     second = tmp_path / "afternoon.mcap"
     p = _simulate(shm_exe, scen, second, "--start", ns_to_iso8601(end), "--passes", "2")
     assert p.returncode == 0, p.stderr
-    later = read_bundles(second, include_truth=True)
+    later = read_bundles(second)
     times = t0 + [b.records["acc"].t0_ns for b in later]
     assert times == sorted(times) and len(set(times)) == COUNT + 2
     assert later[0].records["acc"].t0_ns == end // 1000 * 1000  # ISO 8601 keeps microseconds
@@ -150,7 +151,7 @@ def test_a_temperature_stream_changes_no_pipeline_result(tmp_path: Path, repo_ro
     from pipelines.demo import default_pipeline_path
     from pipelines.runners.batch import run_batch
     from shm.io.mcap_write import write_bundles
-    from simulator.run import simulate_passes
+    from simulator.run import simulate_passes_with_truth
     from simulator.scenario import SensorConfig, load_scenario
 
     plain = load_scenario(repo_root / "configs" / "scenarios" / "sprung_mass_mc.toml")
@@ -160,7 +161,7 @@ def test_a_temperature_stream_changes_no_pipeline_result(tmp_path: Path, repo_ro
     results = []
     for name, scen in (("plain", plain), ("temp", with_temp)):
         path = tmp_path / f"{name}.mcap"
-        write_bundles(path, simulate_passes(scen, count=3), site=scen.site)
+        write_bundles(path, simulate_passes_with_truth(scen, count=3), site=scen.site)
         frs, _, _ = run_batch([str(path)], cfg, baseline=None, alarms=None)
         assert frs[0].passes == 3 and frs[0].invalid == 0
         results.append(sorted((r.method, r.pass_id, tuple(sorted(r.indices.items()))) for r in frs[0].results))

@@ -14,7 +14,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from shm.io import read_bundle, read_bundles, read_frames, write_bundles
+from shm.io import read_bundle, read_bundles, read_bundles_with_truth, read_frames, write_bundles
 from shm.io.synthetic import sine, sine_passes
 from shm.timebase import NS_PER_S
 
@@ -49,8 +49,13 @@ def test_standard_tools_decode_every_channel_without_our_code(three_passes: Path
 
 
 def test_read_bundles_gives_one_bundle_per_pass_matching_the_formula(three_passes: Path) -> None:
-    bundles = read_bundles(three_passes, include_truth=True)
-    assert [b.truth.pass_index for b in bundles if b.truth] == [0, 1, 2]
+    passes = read_bundles_with_truth(three_passes)
+    assert [p.truth.pass_index for p in passes if p.truth] == [0, 1, 2]
+    bundles = read_bundles(three_passes)
+    for p, b in zip(passes, bundles, strict=True):  # the same measurements, the truth beside them
+        assert set(p.bundle.records) == set(b.records) and p.bundle.axle_events == b.axle_events
+        for name, r in b.records.items():
+            np.testing.assert_array_equal(p.bundle.records[name].samples, r.samples)
     for k, b in enumerate(bundles):
         r = b.records["acc0"]
         assert r.t0_ns == k * 3 * NS_PER_S and len(r) == 1000
@@ -66,7 +71,7 @@ def test_read_bundle_fills_pauses_with_nan_and_respects_a_time_window(three_pass
     w = read_bundle(three_passes, topics=["acc0"], start_ns=3 * NS_PER_S + NS_PER_S // 4, end_ns=4 * NS_PER_S)
     assert set(w.records) == {"acc0"}
     assert w.records["acc0"].t0_ns == 3 * NS_PER_S + NS_PER_S // 4 and len(w.records["acc0"]) == 750
-    assert w.truth is None  # truth only on request
+    assert not hasattr(w, "truth")  # a bundle holds measurements only
     assert all(3 * NS_PER_S <= e.t_ns < 4 * NS_PER_S for e in w.axle_events)
 
 
@@ -89,4 +94,4 @@ def test_float32_files_are_half_the_size_and_read_back_as_float64(tmp_path: Path
     assert b.bytes < 0.75 * a.bytes
     r = read_bundle(tmp_path / "f32.mcap").records["acc3"]
     assert r.samples.dtype == np.float64
-    np.testing.assert_allclose(r.samples, bundles[0].records["acc3"].samples, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(r.samples, bundles[0].bundle.records["acc3"].samples, rtol=1e-6, atol=1e-9)

@@ -97,10 +97,10 @@ def test_not_an_mcap_file(tmp_path: Path) -> None:
 def test_a_block_time_stamp_far_off_is_refused_before_allocating_the_fill(tmp_path: Path) -> None:
     # finding (tests/fuzz_recordings.py, kind inner_field): one block's t0 moved 1e18 ns (~32 years)
     # made read_bundle allocate the NaN fill (terabytes: MemoryError) before its fill-factor check
-    from shm.io.synthetic import sine_bundle
+    from shm.io.synthetic import sine_pass
 
     path = tmp_path / "far.mcap"
-    write_bundles(path, [sine_bundle(duration_s=1.0), sine_bundle(duration_s=1.0, t0_ns=10**18, pass_index=1)],
+    write_bundles(path, [sine_pass(duration_s=1.0), sine_pass(duration_s=1.0, t0_ns=10**18, pass_index=1)],
                   site="demo")
     with pytest.raises(ValueError, match="pauses would need"):
         read_bundle(path)

@@ -27,7 +27,14 @@ from simulator.measurement import (
     vehicle_clock_ns,
 )
 from simulator.measurement_config import TrainInfoErrorConfig
-from simulator.run import operational, prepare_pass, simulate_pass, simulate_passes
+from simulator.run import (
+    operational,
+    prepare_pass,
+    simulate_pass,
+    simulate_pass_with_truth,
+    simulate_passes,
+    simulate_passes_with_truth,
+)
 from simulator.scenario import Scenario
 
 Z_TOL = 4.0
@@ -277,10 +284,11 @@ def test_temperature_sensor_reports_the_pass_temperature_that_sets_E() -> None:
     s = scenario(sensors=sensors, passes={"count": 30})
     resid = []
     for k in range(30):
-        b = simulate_pass(s, pass_index=k)
+        simulated = simulate_pass_with_truth(s, pass_index=k)
+        b = simulated.bundle
         r = b.records["temp"]
         assert (r.quantity, r.unit, r.fs_hz, r.t0_ns) == ("temperature", "degC", 10.0, b.records["acc"].t0_ns)
-        temp = b.truth.operational["temperature_c"]  # type: ignore[union-attr]
+        temp = simulated.truth.operational["temperature_c"]  # type: ignore[union-attr]
         resid.extend(r.samples - temp)
         e = prepare_pass(s, k).bridge.E_pa
         assert e == pytest.approx(3.0e10 * (1 - 0.003 * (temp - 20.0)), rel=1e-12)
@@ -376,9 +384,9 @@ def test_damage_onset_and_growth_per_pass() -> None:
     z = s.bridge.damage[0]
     assert [z.severity_at(k) for k in range(5)] == [None, None, 0.3, pytest.approx(0.7), 0.99]  # capped
     healthy = scenario(bridge={"damage": [steady]}, passes={"count": 5})
-    for k, b in enumerate(simulate_passes(s)):
-        assert b.truth is not None
-        sev = [d["severity"] for d in b.truth.damage]
+    for k, (b, truth) in enumerate((x.bundle, x.truth) for x in simulate_passes_with_truth(s)):
+        assert truth is not None
+        sev = [d["severity"] for d in truth.damage]
         assert sev == ([0.1] if k < 2 else [pytest.approx(z.severity_at(k)), 0.1])
         ref = simulate_pass(healthy, pass_index=k)
         same = np.array_equal(b.records["disp"].samples, ref.records["disp"].samples)

@@ -1,4 +1,4 @@
-"""The run API: bundles carry one record per sensor, odometry, axle events, metadata and truth.
+"""The run API: bundles carry one record per sensor, odometry, axle events and metadata; the truth beside them.
 
 Oracles: kinematics (constant speed: the first axle enters at x0 = 0 at t = 0 and leaves at L / v), the
 sensor contract (rate, length, t0), seeded determinism and the documented pass timing.
@@ -13,7 +13,14 @@ import numpy as np
 import pytest
 
 from shm.timebase import NS_PER_S
-from simulator.run import operational, simulate_pass, simulate_passes
+from simulator.run import (
+    operational,
+    pass_truth,
+    simulate_pass,
+    simulate_pass_with_truth,
+    simulate_passes,
+    simulate_passes_with_truth,
+)
 from simulator.scenario import PassesConfig, SensorConfig, load_scenario
 
 
@@ -23,7 +30,8 @@ def scenario(repo_root: Path):  # type: ignore[no-untyped-def]
 
 
 def test_bundle_contents(scenario) -> None:  # type: ignore[no-untyped-def]
-    b = simulate_pass(scenario, t_start_ns=10 * NS_PER_S)
+    simulated = simulate_pass_with_truth(scenario, t_start_ns=10 * NS_PER_S)
+    b = simulated.bundle
     assert set(b.records) == {s.name for s in scenario.sensors}
     mid = b.record("midspan_disp")
     assert mid.fs_hz == 1000.0 and mid.t0_ns == 10 * NS_PER_S and mid.unit == "m"
@@ -36,7 +44,8 @@ def test_bundle_contents(scenario) -> None:  # type: ignore[no-untyped-def]
     assert b.odometry is not None
     np.testing.assert_allclose(np.diff(b.odometry.position_m), v / 1000.0, rtol=1e-9)
     assert b.bridge.properties["E_pa"] == scenario.bridge.E_pa
-    assert b.truth is not None and b.truth.operational["speed_mps"] == pytest.approx(v)
+    assert simulated.truth is not None and simulated.truth.operational["speed_mps"] == pytest.approx(v)
+    assert not hasattr(b, "truth")  # what a method is given cannot reach the truth
     assert b.train is not None and b.train.vehicles[0].axle_offsets_m == (0.0,)
     duration = 25.0 / v + scenario.solver.free_vibration_s
     assert len(mid) == pytest.approx(duration * 1000.0, abs=2)
@@ -45,12 +54,14 @@ def test_bundle_contents(scenario) -> None:  # type: ignore[no-untyped-def]
 def test_passes_are_deterministic_and_vary(scenario) -> None:  # type: ignore[no-untyped-def]
     s = replace(scenario, passes=PassesConfig(count=3, speed_spread_mps=1.0, mass_spread=0.05,
                                               temperature_spread_c=5.0, seed=7))
-    a = list(simulate_passes(s))
+    a_t = list(simulate_passes_with_truth(s))
+    a = [x.bundle for x in a_t]
     b = list(simulate_passes(s))
     assert len(a) == 3
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x.record("body_acc").samples, y.record("body_acc").samples)
-    speeds = [x.truth.operational["speed_mps"] for x in a]
+    speeds = [x.truth.operational["speed_mps"] for x in a_t]
+    assert [x.truth for x in a_t] == [pass_truth(s, k) for k in range(3)]  # the truth is the scenario's
     assert len(set(speeds)) == 3
     assert operational(s, 1).speed_mps == pytest.approx(speeds[1])
     gap_ns = a[1].record("midspan_disp").t0_ns - a[0].record("midspan_disp").end_ns
