@@ -13,7 +13,8 @@ Oracles
 - closed form: the body + seat two-DOF system on held bogies (roots of the 2×2 frequency determinant) and
   the body pitch decoupled from a seat at the centre;
 - an independent hand-assembled matrix: a seat at ξ adds k [1 ξ −1; ξ ξ² −ξ; −1 −ξ 1] (and c) on
-  (bounce, pitch, seat), m on the seat, −m g₀ to the gravity loads.
+  (bounce, pitch, seat), m on the seat, −m g₀ to the gravity loads;
+- an independent formulation: the iterative coupling gives the direct coupling's seat responses.
 """
 
 from __future__ import annotations
@@ -260,3 +261,25 @@ def test_pass_records_floor_and_passenger_channels(tmp_path: Path) -> None:
     np.testing.assert_allclose(floor, body + 6.0 * pitch, rtol=0, atol=1e-9 * np.abs(floor).max())
     assert passenger.shape == floor.shape and np.abs(passenger - floor).max() > 1e-3 * np.abs(floor).max()
     assert bundle.record("floor").unit == "m/s^2"
+
+
+def test_iterative_coupling_gives_the_direct_seat_response() -> None:
+    """Oracle: an independent formulation: the iterative coupling (bridge and vehicles solved apart, iterated on
+    the contact forces) reproduces the direct coupling's passenger and floor accelerations, rough rail on the
+    bridge, to 1e-6 of the peak (its tolerance 1e-10 on the contact forces; measured 5e-8)."""
+    cfg = dataclasses.replace(COACH, seats=(SEAT, dataclasses.replace(SEAT, offset_ahead_m=-5.0)))
+    vs = stack_vehicles([PlacedVehicle(build_vehicle(cfg), cfg, 0.0)])
+    dt, v = 5e-4, 30.0
+    t = np.arange(int(1.5 / dt) + 1) * dt
+    x_lead = -5.0 + v * t  # onto the bridge
+    ax = x_lead[:, None] - vs.axle_offsets_m[None, :]
+    k, amp = 2 * np.pi / 6.0, 1e-3
+    inp = SolverInput(x_lead_m=x_lead, dt_s=dt, track_z_m=amp * np.sin(k * ax),
+                      track_slope=amp * k * np.cos(k * ax), track_curvature_1_m=-amp * k * k * np.sin(k * ax),
+                      speed_mps=v)
+    direct = solve(_bridge(), vs, inp)
+    iterative = solve(_bridge(), vs, inp, coupling="iterative")
+    cols = [vs.n_dof, vs.n_dof + 1, vs.vehicles[0].model.dof("seat1"), vs.vehicles[0].model.dof("seat2")]
+    a, b = direct.qdd[:, cols], iterative.qdd[:, cols]
+    assert np.abs(a).max() > 1e-2
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-6 * np.abs(a).max())
