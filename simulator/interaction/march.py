@@ -103,13 +103,26 @@ def march(mr: Marcher, inp: SolverInput, state: MarchState | None) -> tuple[Resp
     if vs.output_rows.shape[0]:
         # the vehicles' output points (the floor under a seat) after the DOFs: linear in q, so their
         # accelerations are the same rows applied to q̈
-        qh = np.hstack([qh, qh @ vs.output_rows.T])
-        qddh = np.hstack([qddh, qddh @ vs.output_rows.T])
+        qh, qddh = _with_outputs(qh, vs.output_rows), _with_outputs(qddh, vs.output_rows)
     resp = Response(t_s=t, bridge=bout, q=qh, qdd=qddh, contact_force_n=cf, axle_x_m=axle_x, energy_j=en,
                     iterations=its)
     last = StepRows._make(np.ascontiguousarray(a[-1:]) for a in rows) if nb else state.last_rows
     return resp, MarchState(steps_out=state.steps_out + no, bridge=(ks.u, ks.v, ks.a), q=ks.q, qd=ks.qd, qdd=ks.qdd,
                             lam=ks.lam, last_rows=last)
+
+
+def _with_outputs(h: NDArray, rows: NDArray) -> NDArray:
+    """``h`` (steps × DOFs) with the output points ``rows @ h[t]`` appended as columns. Each point is summed over
+    its non-zero coefficients in column order, sample by sample, so a block's columns are bit for bit those of
+    the whole pass (a matrix product's summation order may depend on the block's size)."""
+    out = np.empty((h.shape[0], h.shape[1] + rows.shape[0]))
+    out[:, :h.shape[1]] = h
+    for i, row in enumerate(rows):
+        acc = np.zeros(h.shape[0])
+        for j in np.flatnonzero(row):
+            acc += row[j] * h[:, j]
+        out[:, h.shape[1] + i] = acc
+    return out
 
 
 def _march_iterative(mr: Marcher, krows: StepRows, ks: KernelState, t_first: int, steps_out: int

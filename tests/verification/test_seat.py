@@ -14,7 +14,8 @@ Oracles
   the body pitch decoupled from a seat at the centre;
 - an independent hand-assembled matrix: a seat at ξ adds k [1 ξ −1; ξ ξ² −ξ; −1 −ξ 1] (and c) on
   (bounce, pitch, seat), m on the seat, −m g₀ to the gravity loads;
-- an independent formulation: the iterative coupling gives the direct coupling's seat responses.
+- an independent formulation: the iterative coupling gives the direct coupling's seat responses;
+- streaming == batch: the seat channels of a pass marched in blocks equal the one-shot solve bit for bit.
 """
 
 from __future__ import annotations
@@ -283,3 +284,34 @@ def test_iterative_coupling_gives_the_direct_seat_response() -> None:
     a, b = direct.qdd[:, cols], iterative.qdd[:, cols]
     assert np.abs(a).max() > 1e-2
     np.testing.assert_allclose(b, a, rtol=0, atol=1e-6 * np.abs(a).max())
+
+
+def test_seat_outputs_in_blocks_equal_the_one_shot_solve() -> None:
+    """Oracle: streaming == batch: marching in blocks of 373 steps (dividing neither the steps nor anything
+    else) gives the one-shot solve's seat DOFs and floor output points bit for bit."""
+    from simulator.interaction.solve import initial_state, march, prepare
+
+    cfg = dataclasses.replace(COACH, seats=(SEAT, dataclasses.replace(SEAT, offset_ahead_m=-5.0)))
+    vs = stack_vehicles([PlacedVehicle(build_vehicle(cfg), cfg, 0.0)])
+    dt, v, nt = 5e-4, 30.0, 2000
+    x_lead = -5.0 + v * np.arange(nt) * dt
+    ax = x_lead[:, None] - vs.axle_offsets_m[None, :]
+    k, amp = 2 * np.pi / 6.0, 1e-3
+    inp = SolverInput(x_lead_m=x_lead, dt_s=dt, track_z_m=amp * np.sin(k * ax),
+                      track_slope=amp * k * np.cos(k * ax), track_curvature_1_m=-amp * k * k * np.sin(k * ax),
+                      speed_mps=np.full(nt, v))
+    bridge = _bridge()
+    one = solve(bridge, vs, inp)
+    mr = prepare(bridge, vs, dt_s=dt)
+    state = initial_state(mr, inp)
+    q, qdd = [], []
+    for a in range(0, nt, 373):
+        part = dataclasses.replace(inp, **{f: getattr(inp, f)[a:a + 373] for f in
+                                           ("x_lead_m", "track_z_m", "track_slope", "track_curvature_1_m",
+                                            "speed_mps")})
+        r, state = march(mr, part, state)
+        q.append(r.q)
+        qdd.append(r.qdd)
+    assert one.q.shape == (nt, vs.n_dof + 2)
+    np.testing.assert_array_equal(np.concatenate(q), one.q)
+    np.testing.assert_array_equal(np.concatenate(qdd), one.qdd)
