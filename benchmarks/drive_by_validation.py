@@ -206,9 +206,10 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
         if m == "twin":
             row["twin_fit_s"] = t_fit
             v_d = float(np.mean([f.speed_mps for f in feats[m]["dmg"] if f is not None]))
-            row["limit_loc"] = _location_limit(mb.reference, lim.d_prime, v_d, centre)
-            row[f"limit_loc_{args['fleet']}"] = _location_limit(mb.reference, lim.d_prime, v_d, centre,
-                                                               passes=args["fleet"])
+            row["limit_loc"], row["limit_loc_pct"] = _location_limit(mb.reference, lim.d_prime, v_d, centre,
+                                                                     span_m=span_m)
+            row[f"limit_loc_{args['fleet']}"], row[f"limit_loc_{args['fleet']}_pct"] = _location_limit(
+                mb.reference, lim.d_prime, v_d, centre, passes=args["fleet"], span_m=span_m)
             if args.get("diagnostics"):
                 fd, fh = _true_change(sc, healthy, cfg, 10_000)
                 row.update(_template_fidelity(mb.reference, fd, fh, centre))
@@ -269,15 +270,18 @@ def _template_fidelity(ref: Any, dmg: Any, base: Any, centre_m: float) -> dict[s
 
 
 def _location_limit(ref: Any, d_prime: float, speed_mps: float, centre_m: float, passes: int = 1,
-                    draws: int = 20000) -> float:
+                    draws: int = 20000, span_m: float = math.nan) -> tuple[float, float]:
     """AUC of the best detector that does not know the damage zone: the likelihood ratio of one damage in
     an unknown zone of the reference's bank (uniform prior), on the zone statistics of the Gaussian model
     (correlation of the bank's nuisance-projected templates in the healthy metric), the damaged zone
-    carrying the scenario's ``d′`` (× √passes) and the others the twin's relative amplitudes."""
+    carrying the scenario's ``d′`` (× √passes) and the others the twin's relative amplitudes; and, in the
+    same model, the median localisation error (% of ``span_m``) of the most likely zone on the draws above
+    the model's own threshold at the study's false-alarm rate: what the bank's resolution and the noise
+    allow a detector that places damage in the bank's zones (templates exact)."""
     from shm.damage.subspace import _projected_templates, combine_zones
 
     if not math.isfinite(d_prime):
-        return math.nan
+        return math.nan, math.nan
     prec = np.asarray(ref.precision)
     t, nuis = ref.bank.at(speed_mps)
     w, amp = _projected_templates(t, nuis, prec)
@@ -286,14 +290,18 @@ def _location_limit(ref: Any, d_prime: float, speed_mps: float, centre_m: float,
     near = np.flatnonzero(np.abs(zc - centre_m) <= np.min(np.abs(zc - centre_m)) + 1e-9)
     k = int(near[len(near) // 2])
     if not amp[k] > 0:
-        return math.nan
+        return math.nan, math.nan
     a = d_prime * math.sqrt(passes) * amp / amp[k]
     wv, v = np.linalg.eigh(c)
     root = v * np.sqrt(np.clip(wv, 0, None))
     rng = np.random.default_rng(0)
     h = rng.standard_normal((draws, c.shape[0])) @ root.T
     d = rng.standard_normal((draws, c.shape[0])) @ root.T + a[k] * c[:, k]
-    return _auc(combine_zones(h, a, "mixture"), combine_zones(d, a, "mixture"))
+    sh, sd = combine_zones(h, a, "mixture"), combine_zones(d, a, "mixture")
+    hit = sd > np.quantile(sh, 1 - FALSE_ALARM)
+    won = np.argmax(a * d - 0.5 * a * a, axis=1)[hit]
+    loc = float(np.median(np.abs(zc[won] - centre_m)) / span_m * 100) if won.size else math.nan
+    return _auc(sh, sd), loc
 
 
 def _run(item: tuple[str, dict[str, Any]]) -> dict[str, Any]:
@@ -340,6 +348,10 @@ def summary(df: pd.DataFrame, fleet: int) -> pd.DataFrame:
         "median localisation error of detected passes, % of span": f"{ok['twin_loc_pct'].median():.1f}",
         f"median fleet-{fleet} localisation error, % of span": (
             f"{ok[f'fleet{fleet}_loc_pct'].median():.1f}" if f"fleet{fleet}_loc_pct" in ok else "n/a"),
+        "median localisation limit per pass (bank model, detected draws), % of span": (
+            f"{ok['limit_loc_pct'].median():.1f}" if "limit_loc_pct" in ok else "n/a"),
+        f"median localisation limit over {fleet} passes, % of span": (
+            f"{ok[f'limit_loc_{fleet}_pct'].median():.1f}" if f"limit_loc_{fleet}_pct" in ok else "n/a"),
         "twin index per pass, s (median)": f"{ok['twin_s_per_pass'].median():.4f}",
         "twin baseline fit incl. twin templates, s (median)": f"{ok['twin_fit_s'].median():.1f}",
     }
@@ -389,8 +401,9 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - start
     cols = [c for c in ("scenario", "spans", "cont", "model", "speed", "track", "zone_m", "limit", "limit_known",
                         f"limit_{a.fleet}", "limit_loc", f"limit_loc_{a.fleet}", "twin_auc", "twin_far",
-                        "twin_far_in_range", "twin_out_of_range", "twin_det", "twin_loc_pct", f"fleet{a.fleet}_auc",
-                        f"fleet{a.fleet}_far", f"fleet{a.fleet}_det", f"fleet{a.fleet}_loc_pct", "cwt_band_auc",
+                        "twin_far_in_range", "twin_out_of_range", "twin_det", "twin_loc_pct", "limit_loc_pct",
+                        f"fleet{a.fleet}_auc", f"fleet{a.fleet}_far", f"fleet{a.fleet}_det", f"fleet{a.fleet}_loc_pct",
+                        f"limit_loc_{a.fleet}_pct", "cwt_band_auc",
                         "cwt_band_far", "d_true", "d_twin", "cos_zone", "cos_best", "zone_best_m", "errors") if c in df]
     head = (f"Generated {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC on {platform.machine()}, Python "
             f"{platform.python_version()}, {a.workers} workers, {wall:.0f} s wall: `benchmarks/drive_by_validation.py "

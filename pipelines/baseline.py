@@ -151,11 +151,13 @@ def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_ala
     learn = ad.reference
     ref = learn(feats, cfg)
     zone_stats: list[list[float]] = []
+    in_range: list[bool] = []
 
     def loo_index(f: Any, r: Any) -> float:
         indices, _, details = ad.index(f, r, cfg)
         if ad.pooled:
             zone_stats.append(list(details["zone_statistics"]))
+        in_range.append(details.get("in_range") is not False)
         return float(indices["damage_index"])
 
     def refit(fs: Sequence[Any]) -> Any:
@@ -166,6 +168,12 @@ def fit_method_baseline(cfg: MethodConfig, features: Sequence[Any], *, false_ala
     ok = np.isfinite(loo)
     if np.count_nonzero(ok) < min_passes:
         raise ValueError(f"method {cfg.name!r}: only {np.count_nonzero(ok)} finite healthy index value(s)")
+    # A live pass outside the healthy covariate range is withheld (``out_of_range``), so the thresholds are
+    # those of the passes that decide: a left-out pass outside the range of the others extrapolates their
+    # regression and would widen the thresholds of the interior passes (kept when too few remain).
+    decide = ok & np.array(in_range, dtype=bool)
+    if np.count_nonzero(decide) >= max(min_passes, 4):
+        ok = decide
     spread, centre = float(np.std(loo[ok])), float(np.mean(loo[ok]))
     if spread <= max(1e-6 * abs(centre), 1e-12):
         raise ValueError(f"method {cfg.name!r}: the {np.count_nonzero(ok)} healthy passes give the same index "
