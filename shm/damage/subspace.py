@@ -41,8 +41,6 @@ References
    Hall (1998), ch. 6 (composite hypotheses: the Bayesian approach and the generalised likelihood ratio).
 .. [4] M. B. Priestley, *Spectral Analysis and Time Series*, Academic Press (1981), §6.2.3 (lag windows;
    the Parzen window's non-negative spectral window).
-.. [5] D. C. Montgomery, E. A. Peck, G. G. Vining, *Introduction to Linear Regression Analysis*, 5th ed.,
-   Wiley (2012), §3.8 (hidden extrapolation: a new point of leverage above the data's largest).
 """
 
 from __future__ import annotations
@@ -457,9 +455,6 @@ class SubspaceReference:
     design_inverse
         ``(XᵀX)⁻¹`` of the healthy design, shape ``(q, q)``, for the leverage of a new pass
         (:meth:`leverage`); ``None`` (older files): leverage 0.
-    leverage_max
-        The largest leverage of the healthy passes themselves: a pass of higher leverage lies outside the
-        healthy design's ellipsoid (:meth:`in_range`); ``None`` (older files): the covariates' box range.
     """
 
     sensors: tuple[str, ...]
@@ -480,7 +475,6 @@ class SubspaceReference:
     twin_stiffness_factor: float = 1.0
     twin_track: str = "smooth"
     design_inverse: NDArray[np.float64] | None = None
-    leverage_max: float | None = None
 
     @property
     def bank(self) -> TemplateBank:
@@ -506,15 +500,7 @@ class SubspaceReference:
         return float(max(x @ np.asarray(self.design_inverse) @ x, 0.0))
 
     def in_range(self, covariates: Mapping[str, float]) -> bool:
-        """Whether the pass's covariates lie inside the healthy design: its leverage is at most the largest
-        of the healthy passes' own (the ellipsoid around the regressors' hull, the usual test of hidden
-        extrapolation in regression [5]_). A pass slightly beyond the range of one covariate but central in
-        the others is interpolated; a pass at a corner the healthy passes never reached is not, even
-        inside every covariate's range. Without :attr:`leverage_max` (older files): every covariate inside
-        its healthy range.
-        """
-        if self.leverage_max is not None and self.design_inverse is not None:
-            return self.leverage(covariates) <= float(self.leverage_max) * (1.0 + 1e-9)
+        """Whether every covariate lies inside the healthy range."""
         rng = np.asarray(self.covariate_range)
         return all(rng[i, 0] <= float(covariates[k]) <= rng[i, 1] for i, k in enumerate(self.covariate_names))
 
@@ -592,7 +578,6 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
         prec = np.asarray(np.linalg.inv(sigma), dtype=np.float64)
     rng = np.array([[float(np.min(cols[k])), float(np.max(cols[k]))] for k in names]).reshape(len(names), 2)
     gram_inv = np.asarray(np.linalg.pinv(x.T @ x), dtype=np.float64)
-    lev_max = float(np.max(np.einsum("nq,qr,nr->n", x, gram_inv, x)))
     return SubspaceReference(sensors=f0.sensors, position_m=np.asarray(f0.position_m), covariate_names=tuple(names),
                              covariate_centre=centre, covariate_scale=scale, speed_degree=deg, coefficients=coef,
                              precision=prec, shrinkage=float(shrink), covariate_range=rng,
@@ -601,7 +586,7 @@ def fit_subspace_reference(features: Sequence[ProfileFeatures], bank: TemplateBa
                              templates=np.asarray(bank.templates, dtype=np.float64),
                              nuisance=np.asarray(bank.nuisance, dtype=np.float64), n_passes=n,
                              twin_stiffness_factor=float(bank.stiffness_factor), twin_track=str(bank.track),
-                             design_inverse=gram_inv, leverage_max=lev_max)
+                             design_inverse=gram_inv)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,6 @@ the time → position mapping of the profile features (a signal that is a functi
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -327,35 +326,3 @@ def test_mixture_score_holds_its_rate_and_beats_the_maximum_on_weak_damage() -> 
     auc_mix = roc_auc_score(y, np.r_[mix_h, mix_d])
     auc_max = roc_auc_score(y, np.r_[healthy.max(axis=1), damaged.max(axis=1)])
     assert auc_mix > auc_max + 0.008
-
-
-def test_in_range_is_the_healthy_designs_leverage_ellipsoid() -> None:
-    # A pass is interpolated when its leverage is at most the largest of the healthy passes' own (the
-    # regressor-hull ellipsoid). Oracle: the hat matrix's diagonal by an independent least-squares
-    # computation. The healthy passes vary speed and load one at a time (a cross), so a pass at the
-    # corner (fast and heavy) lies inside both covariates' ranges but far from every healthy pass, and a
-    # pass a little beyond the fastest speed at the mean load is barely extrapolated.
-    rng = np.random.default_rng(11)
-    t, nuis = _templates(rng)
-    fs = []
-    for k, f in enumerate(_passes(rng, 16, nuis)):
-        v, load = (18.0 + 0.5 * k, 1.0) if k < 8 else (19.75, 0.96 + 0.01 * (k - 8))
-        fs.append(ProfileFeatures(f.sensors, f.position_m, f.profiles, v, {"speed_mps": v, "load": load}))
-    ref = fit_subspace_reference(fs, _bank(t, nuis), speed_degree=1, covariates=("speed_mps", "load"))
-    v = np.array([f.covariates["speed_mps"] for f in fs])
-    m = np.array([f.covariates["load"] for f in fs])
-    x = np.stack([np.ones_like(v), (v - v.mean()) / v.std(), (m - m.mean()) / m.std()], axis=1)
-    h_max = float(np.max(np.diag(x @ np.linalg.pinv(x))))
-
-    def lev(v0: float, m0: float) -> float:
-        x0 = np.array([1.0, (v0 - v.mean()) / v.std(), (m0 - m.mean()) / m.std()])
-        return float(x0 @ np.linalg.solve(x.T @ x, x0))
-
-    assert ref.leverage_max == pytest.approx(h_max, rel=1e-9)
-    corner = {"speed_mps": 21.5, "load": 1.03}
-    assert lev(21.5, 1.03) > h_max and not ref.in_range(corner)
-    beyond = {"speed_mps": 21.6, "load": float(m.mean())}
-    assert lev(21.6, float(m.mean())) <= h_max and ref.in_range(beyond)
-    # a reference written before the ellipsoid existed keeps the box of the covariates' ranges
-    old = dataclasses.replace(ref, leverage_max=None)
-    assert old.in_range(corner) and not old.in_range(beyond)
