@@ -223,6 +223,19 @@ def study(path: str, args: dict[str, Any]) -> dict[str, Any]:
                 row[f"fleet{n}_far"] = float(np.mean(ph > 1.0))
                 row[f"fleet{n}_det"] = float(np.mean(pd_ > 1.0))
                 row[f"fleet{n}_loc_pct"] = float(np.median(np.abs(zc[[k for _, k in pdm]] - centre)) / span_m * 100)
+            if args.get("dump"):  # the zone statistics and the bank's model, for studies without refitting
+                from shm.damage.subspace import _projected_templates
+
+                prec = np.asarray(mb.reference.precision)
+                w, amp = _projected_templates(*mb.reference.bank.at(v_d), prec)
+                fl = mb.fleet
+                Path(args["dump"]).mkdir(parents=True, exist_ok=True)
+                np.savez(Path(args["dump"]) / f"{row['scenario']}.npz", healthy_zone_statistics=hz,
+                         damaged_zone_statistics=dz, healthy_score=hs, damaged_score=ds, damaged_location_m=dl,
+                         zone_edges_m=np.asarray(mb.reference.zone_edges_m), amplitudes=amp,
+                         correlation=w @ prec @ w.T, damage_zone_m=np.array([zone.x_start_m, zone.x_end_m]),
+                         span_m=span_m, fleet_offsets=np.asarray(fl.offsets if fl else []),
+                         fleet_scale=fl.scale if fl else math.nan, fleet_threshold=fl.threshold if fl else math.nan)
     row["sim_s"] = t_sim
     row["limit_s"] = t_lim
     row["errors"] = "; ".join(f"{k}: {v}" for k, v in errors.items())
@@ -374,10 +387,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--csv", help="write the per-scenario table here")
     ap.add_argument("--diagnostics", action="store_true",
                     help="add the true damage signal's d′ and its cosines with the twin's templates to the table")
+    ap.add_argument("--dump", help="write each scenario's twin zone statistics, scores and bank model (npz) here")
     ap.add_argument("--cache", help="keep the simulated passes in this folder and reuse them (development runs)")
     a = ap.parse_args(argv)
     args = {"baseline": a.baseline, "test": a.test, "damaged": a.damaged, "fleet": a.fleet,
-            "params": json.loads(a.params), "cache": a.cache, "diagnostics": a.diagnostics}
+            "params": json.loads(a.params), "cache": a.cache, "diagnostics": a.diagnostics, "dump": a.dump}
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "shm.cli.main", "scenarios", "sample", a.spec, "--count", str(a.count),
