@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -61,6 +62,7 @@ __all__ = [
     "SpeedPeaks",
     "SweepOptions",
     "SweepResult",
+    "car_body_dof",
     "edge_s",
     "en_acceleration_cutoff_hz",
     "lowpass",
@@ -107,6 +109,13 @@ def prepare_scenario(scenario: Scenario) -> Scenario:
     return dataclasses.replace(scenario, sensors=tuple(sensors), passes=passes, solver=solver, motion=motion)
 
 
+def car_body_dof(dof: str | None) -> bool:
+    """Whether a vehicle sensor on ``dof`` measures the car-body acceleration b_v of EN 1990 A2.4.4.3: a
+    body's bounce (``body``, ``bodyK`` of an articulated rake) or the floor under a seat
+    (``seatK_floor``). The passenger (``seatK``) sits on the seat's spring, not on the body."""
+    return dof is not None and re.fullmatch(r"body\d*|seat\d+_floor", dof) is not None
+
+
 @dataclass(frozen=True)
 class SpeedPeaks:
     """Peak absolute responses of one pass, per sensor.
@@ -118,8 +127,9 @@ class SpeedPeaks:
     acceleration_mps2 : dict
         Bridge sensor name → max |a|, m/s².
     body_acceleration_mps2 : dict
-        Vehicle car-body acceleration sensor (``dof = "body"``) name → max |a|, m/s² (the b_v of EN 1990
-        A2.4.4.3, unfiltered).
+        Vehicle car-body acceleration sensor name → max |a|, m/s² (the b_v of EN 1990 A2.4.4.3,
+        unfiltered): sensors on a car body's bounce (``dof = "body"``, a rake's ``"bodyK"``) or on the
+        floor under a seat (``"seatK_floor"``), not on the passenger (:func:`car_body_dof`).
     """
 
     displacement_m: dict[str, float]
@@ -177,7 +187,7 @@ def peaks_of_bundle(bundle: Bundle, scenario: Scenario, *, disp_corner_hz: float
     acc: dict[str, float] = {}
     body: dict[str, float] = {}
     for s in scenario.sensors:
-        if s.on == "vehicle" and s.quantity == "acceleration" and s.dof == "body":
+        if s.on == "vehicle" and s.quantity == "acceleration" and car_body_dof(s.dof):
             rec = bundle.record(s.name)
             n = rec.samples.size if window_s is None else int(math.floor(window_s * rec.fs_hz + 1e-9)) + 1
             body[s.name] = float(np.max(np.abs(rec.samples[:n]))) if rec.samples.size else 0.0

@@ -274,3 +274,28 @@ def test_summary_survives_missing_static_response() -> None:
     text = _summary(sweep_table(zero))
     assert "max deck acceleration 4 m/s² at 300 km/h (a1)" in text
     assert "dynamic factor" not in text.splitlines()[-1]
+
+
+def test_comfort_reads_every_car_body_and_seat_floor_but_not_the_passenger() -> None:
+    # EN 1990 A2.4.4.3 rates the car-body acceleration b_v: a body's bounce (a rake's bodyK too) and the
+    # floor under a seat are on the body; the passenger on the seat's spring is not. Oracle: the peak |a|
+    # of each record, written by hand.
+    from types import SimpleNamespace
+
+    from shm.bundle import Bundle
+    from shm.meta import BridgeInfo
+    from shm.record import Record
+    from simulator.sweep import car_body_dof, peaks_of_bundle
+
+    assert [car_body_dof(d) for d in ("body", "body3", "seat2_floor", "seat2", "body_pitch", "axle1", None)] == [
+        True, True, True, False, False, False, False]
+    peaks = {"b": 0.3, "rake2": 0.5, "floor": 0.9, "passenger": 1.7, "pitch": 4.0}
+    dofs = {"b": "body", "rake2": "body2", "floor": "seat1_floor", "passenger": "seat1", "pitch": "body_pitch"}
+    recs = {n: Record(stream=n, quantity="acceleration", unit="m/s^2", fs_hz=100.0, t0_ns=0,
+                      samples=np.array([0.0, -v, 0.5 * v])) for n, v in peaks.items()}
+    bundle = Bundle(records=recs, odometry=None, axle_events=(), bridge=BridgeInfo(bridge_id="B", spans_m=(20.0,)),
+                    train=None)
+    scenario = SimpleNamespace(sensors=[SimpleNamespace(name=n, on="vehicle", quantity="acceleration", dof=d)
+                                        for n, d in dofs.items()])
+    got = peaks_of_bundle(bundle, scenario)  # type: ignore[arg-type]
+    assert got.body_acceleration_mps2 == {"b": 0.3, "rake2": 0.5, "floor": 0.9}
