@@ -120,7 +120,7 @@ def study(item: tuple[str, dict[str, Any]]) -> dict[str, Any]:
         row[f"healthy_max_{metric}"] = float(h.max()) if len(h) else math.nan
     sc = twin[twin.metric == "score"]
     withheld = sc.reason.fillna("").astype(str).str.startswith("out_of_range") if "reason" in sc else None
-    if withheld is not None:  # passes whose covariates left the healthy design: no rule decides on them
+    if withheld is not None:  # passes whose covariates left the healthy range: no rule decides on them
         part = sc.pass_id.map(pos) < n_h
         row["withheld_healthy"] = int((withheld & part).sum())
         row["withheld_damaged"] = int((withheld & ~part).sum())

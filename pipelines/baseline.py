@@ -10,7 +10,9 @@ method
    healthier than a new pass will);
 3. fits :func:`shm.damage.baseline.fit_baseline` to those indices with the pass speed as the
    operational covariate: a linear speed trend, the residual spread ``σ`` and the Student-t
-   prediction threshold ``u_thr`` of a new healthy pass for the false-alarm rate.
+   prediction threshold ``u_thr`` of a new healthy pass for the false-alarm rate. For methods that
+   flag passes outside their reference's covariate range (``in_range``; a live pass there is withheld),
+   only the left-out passes inside the other passes' range count, as do the fleet calibration's.
 
 The pipeline then reports ``score = u / u_thr`` with ``u = (index − trend(speed)) / σ``: about 0 for
 a healthy pass and 1.0 at the threshold on every method, so one alarm level fits all methods.
